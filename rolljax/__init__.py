@@ -1,0 +1,41 @@
+"""rolljax: kinematics of two rigid bodies in rolling point contact, with spin, without slip.
+
+Implements the Darboux-frame formulation of Cui and Dai, "A Darboux-Frame-Based
+Formulation of Spin-Rolling Motion of Rigid Objects With Point Contact", IEEE
+Trans. Robotics 26(2), 2010, in pure JAX: every function works under ``jax.jit``,
+``jax.vmap``, ``jax.grad`` and ``jax.jacfwd``.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from . import examples as examples
+from . import paths as paths
+from . import surfaces as surfaces
+from ._contact import Contact as Contact
+from ._contact import InducedInvariants as InducedInvariants
+from ._contact import Kinematics as Kinematics
+from ._contact import angular_velocity as angular_velocity
+from ._contact import angular_velocity_frame as angular_velocity_frame
+from ._contact import contact_rates as contact_rates
+from ._contact import induced_invariants as induced_invariants
+from ._contact import kinematics as kinematics
+from ._contact import moving_pose as moving_pose
+from ._contact import point_velocity as point_velocity
+from ._contact import roll_and_spin as roll_and_spin
+from ._curve import Curve as Curve
+from ._curve import curve_on_implicit as curve_on_implicit
+from ._curve import curve_on_surface as curve_on_surface
+from ._curve import surface_normal as surface_normal
+from ._frame import Frame as Frame
+from ._frame import Invariants as Invariants
+from ._frame import SurfaceCurvatures as SurfaceCurvatures
+from ._frame import darboux_frame as darboux_frame
+from ._frame import invariants as invariants
+from ._frame import surface_curvatures as surface_curvatures
+from ._motion import Trajectory as Trajectory
+from ._motion import roll as roll
+
+try:
+    __version__ = version("rolljax")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0.0.0+unknown"

@@ -1,0 +1,255 @@
+r"""Two bodies in rolling contact along two curves: eqs. (11)-(17) of Cui and Dai.
+
+Body A is fixed; its contact curve L is ``contact.fixed``, with the normal
+pointing **out of A**.  Body B moves; its contact curve L' is ``contact.moving``,
+written in B's own coordinates, with the normal pointing **into B**.  With these
+conventions the two Darboux frames coincide at the contact point (Fig. 2).
+
+The contact state is ``state = [t_fixed, t_moving]``, the parameters of the two
+curves at the contact.  No slip means both curves are traversed at the same
+rate of arc length, :math:`\sigma = ds/dt = ds'/dt` (``s = s'``).
+
+Derivation of (16), as checked in the tests: the pose of B is
+:math:`R = F_A F_B^\top` (:math:`F` = the matrix with columns :math:`e_1, e_2, e_3`).
+By (1), :math:`dF/ds = F C^\top` with :math:`C` the Darboux matrix, so
+:math:`\dot R R^\top = \sigma F_A (C_B - C_A) F_A^\top`, a skew matrix whose axial
+vector is :math:`\omega = \sigma(-\tau_g^* e_1 + k_n^* e_2 - k_g^* e_3)`, eq. (16),
+with the induced invariants :math:`k^* = k(B) - k(A)` of eq. (11).  The spin
+(the :math:`e_3` part) vanishes iff :math:`k_g = k_g'` (eq. 17, Corollary 1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from . import _checks
+from ._curve import Curve
+from ._frame import Frame, Invariants, check_frame_values, frame_and_invariants
+
+Array = jax.Array
+
+
+@dataclasses.dataclass(frozen=True)
+class Contact:
+    """Body A (fixed) with contact curve L, body B (moving) with contact curve L'.
+
+    Args:
+        fixed: the :class:`~rolljax.Curve` L on A, in A's coordinates, with its
+            normal pointing **out of A**.
+        moving: the :class:`~rolljax.Curve` L' on B, in B's coordinates, with its
+            normal pointing **into B**.
+
+    The contact state is ``jnp.array([t_fixed, t_moving])``.  A contact is a
+    pytree with no array leaves (its callables are static), so it can be passed
+    to jitted functions and is not mapped over by ``jax.vmap``.
+    """
+
+    fixed: Curve
+    moving: Curve
+
+    def __post_init__(self) -> None:
+        for name in ("fixed", "moving"):
+            if not isinstance(getattr(self, name), Curve):
+                raise TypeError(
+                    f"`{name}` must be a rolljax.Curve, got {type(getattr(self, name)).__name__}; "
+                    "build one with rolljax.Curve, rolljax.curve_on_surface or rolljax.curve_on_implicit."
+                )
+
+
+jax.tree_util.register_dataclass(Contact, data_fields=["fixed", "moving"], meta_fields=[])
+
+
+class InducedInvariants(NamedTuple):
+    """The induced invariants of eq. (11): each is B's value minus A's."""
+
+    kg: Array
+    kn: Array
+    tau_g: Array
+
+
+class Kinematics(NamedTuple):
+    """Everything about a contact at one state, computed once (see :func:`kinematics`).
+
+    Attributes:
+        frame_fixed, frame_moving: the Darboux frames of L (in A's coordinates)
+            and of L' (in B's coordinates).
+        invariants_fixed, invariants_moving: their :class:`~rolljax.Invariants`.
+        induced: the :class:`InducedInvariants`, eq. (11).
+        omega: B's angular velocity relative to A in A's coordinates, ``(3,)``, eq. (16).
+        omega_frame: its components ``(omega_x, omega_y, omega_z)`` along
+            ``(e1, e2, e3)`` of the common frame, eq. (15).
+        rotation, translation: B's pose, ``x_A = rotation @ x_B + translation``.
+        rates: ``d state / dt``, shape ``(2,)``.
+    """
+
+    frame_fixed: Frame
+    frame_moving: Frame
+    invariants_fixed: Invariants
+    invariants_moving: Invariants
+    induced: InducedInvariants
+    omega: Array
+    omega_frame: Array
+    rotation: Array
+    translation: Array
+    rates: Array
+
+
+def _check_contact(contact: Contact) -> None:
+    if not isinstance(contact, Contact):
+        raise TypeError(f"`contact` must be a rolljax.Contact, got {type(contact).__name__}.")
+
+
+def _as_sigma(sigma: Array) -> Array:
+    return _checks.as_float_scalar(sigma, "sigma")
+
+
+def kinematics_unchecked(contact: Contact, state: Array, sigma: Array) -> Kinematics:
+    """:func:`kinematics` without argument or value checks: the batched kernel."""
+    fa, ia = frame_and_invariants(contact.fixed, state[0])
+    fb, ib = frame_and_invariants(contact.moving, state[1])
+    induced = InducedInvariants(ib.kg - ia.kg, ib.kn - ia.kn, ib.tau_g - ia.tau_g)  # eq. (11)
+    omega_frame = sigma * jnp.stack([-induced.tau_g, induced.kn, -induced.kg])  # eq. (15)
+    omega = omega_frame[0] * fa.e1 + omega_frame[1] * fa.e2 + omega_frame[2] * fa.e3  # eq. (16)
+    rotation = fa.matrix() @ fb.matrix().T
+    translation = fa.point - rotation @ fb.point
+    rates = jnp.stack([sigma / ia.speed, sigma / ib.speed])
+    return Kinematics(fa, fb, ia, ib, induced, omega, omega_frame, rotation, translation, rates)
+
+
+def kinematics(contact: Contact, state: Array, sigma: Array = 1.0) -> Kinematics:
+    """Frames, invariants, omega, pose and rates at one contact state, in one pass.
+
+    When several of :func:`angular_velocity`, :func:`moving_pose`,
+    :func:`contact_rates`, :func:`induced_invariants` are needed, call this
+    once: the frames and their derivatives are computed a single time.
+
+    Args:
+        contact: a :class:`Contact`.
+        state: ``(2,)``, ``[t_fixed, t_moving]``.
+        sigma: scalar, the rolling speed ``ds/dt`` (arc length per unit time).
+
+    Returns:
+        :class:`Kinematics`.
+    """
+    _check_contact(contact)
+    state = _checks.as_state(state)
+    sigma = _as_sigma(sigma)
+    kin = kinematics_unchecked(contact, state, sigma)
+    check_frame_values(contact.fixed, state[0], kin.frame_fixed, kin.invariants_fixed, "contact.fixed")
+    check_frame_values(contact.moving, state[1], kin.frame_moving, kin.invariants_moving, "contact.moving")
+    return kin
+
+
+def induced_invariants(contact: Contact, state: Array) -> InducedInvariants:
+    """The induced invariants of eq. (11): ``k* = k(B) - k(A)`` for ``kg``, ``kn``, ``tau_g``.
+
+    Args:
+        contact: a :class:`Contact`.
+        state: ``(2,)``, ``[t_fixed, t_moving]``.
+    """
+    return kinematics(contact, state, 1.0).induced
+
+
+def angular_velocity(contact: Contact, state: Array, sigma: Array = 1.0) -> Array:
+    r"""B's angular velocity relative to A, in A's coordinates, eq. (16).
+
+    .. math:: \omega = \sigma(-\tau_g^* e_1 + k_n^* e_2 - k_g^* e_3)
+
+    with ``e_i`` the common Darboux frame at the contact and ``k*`` the induced
+    invariants (11).  Its components along ``(e1, e2, e3)`` are
+    :func:`angular_velocity_frame`; the roll (tangential) and spin (normal)
+    parts are :func:`roll_and_spin`.
+
+    Args:
+        contact: a :class:`Contact`.
+        state: ``(2,)``, ``[t_fixed, t_moving]``.
+        sigma: scalar rolling speed ``ds/dt``.
+
+    Returns:
+        ``(3,)``.  ``jax.vmap`` over ``state`` (and ``sigma``) for a batch.
+
+    Example:
+        >>> import rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> [float(x) for x in rolljax.angular_velocity(disk, [0.0, 0.0], 1.0)]  # e2/R + k e3
+        [0.0, 0.5, 0.5]
+    """
+    return kinematics(contact, state, sigma).omega
+
+
+def angular_velocity_frame(contact: Contact, state: Array, sigma: Array = 1.0) -> Array:
+    """The components ``(omega_x, omega_y, omega_z) = sigma (-tau_g*, kn*, -kg*)``, eq. (15).
+
+    They are the coordinates of :func:`angular_velocity` along ``e1`` (the
+    rolling direction), ``e2`` and ``e3`` (the common normal, so ``omega_z`` is
+    the spin rate).  Shape ``(3,)``.
+    """
+    return kinematics(contact, state, sigma).omega_frame
+
+
+def roll_and_spin(contact: Contact, state: Array, sigma: Array = 1.0) -> tuple[Array, Array]:
+    """``(roll, spin)``: the tangential part ``omega_x e1 + omega_y e2`` and the normal
+    part ``omega_z e3`` of omega, both ``(3,)`` in A's coordinates.  ``roll + spin = omega``."""
+    kin = kinematics(contact, state, sigma)
+    w = kin.omega_frame
+    fa = kin.frame_fixed
+    return w[0] * fa.e1 + w[1] * fa.e2, w[2] * fa.e3
+
+
+def moving_pose(contact: Contact, state: Array) -> tuple[Array, Array]:
+    """The pose of B that makes the two frames coincide at the contact.
+
+    ``x_A = rotation @ x_B + translation`` maps B's coordinates to A's, with
+    ``rotation = F_A F_B^T`` (``F`` has columns ``e1, e2, e3``) and
+    ``translation = M_A - rotation @ M_B``.
+
+    Returns:
+        ``(rotation (3, 3), translation (3,))``.
+    """
+    kin = kinematics(contact, state, 1.0)
+    return kin.rotation, kin.translation
+
+
+def point_velocity(contact: Contact, state: Array, sigma: Array, point: Array) -> Array:
+    r"""Velocity in A's coordinates of a point fixed in B, eq. (12).
+
+    With :math:`(u_1, u_2, u_3)` the coordinates of the point relative to the
+    contact point along the common frame,
+
+    .. math::
+        v = \sigma(u_2 k_g^* + u_3 k_n^*) e_1 + \sigma(u_3\tau_g^* - u_1 k_g^*) e_2
+            - \sigma(u_1 k_n^* + u_2 \tau_g^*) e_3 = \omega \times (x - M).
+
+    Args:
+        contact: a :class:`Contact`.
+        state: ``(2,)``.
+        sigma: scalar rolling speed.
+        point: ``(3,)``, the point in **B's** coordinates.
+
+    Returns:
+        ``(3,)``, in A's coordinates.  The material contact point has zero
+        velocity (no slip).
+    """
+    point = _checks.check_array_shape(point, "point", (3,))
+    kin = kinematics(contact, state, sigma)
+    fa = kin.frame_fixed
+    r = kin.rotation @ point + kin.translation - fa.point
+    u1, u2, u3 = (jnp.sum(r * e) for e in (fa.e1, fa.e2, fa.e3))
+    g, n, t = kin.induced
+    sigma = _as_sigma(sigma)
+    return sigma * ((u2 * g + u3 * n) * fa.e1 + (u3 * t - u1 * g) * fa.e2 - (u1 * n + u2 * t) * fa.e3)
+
+
+def contact_rates(contact: Contact, state: Array, sigma: Array = 1.0) -> Array:
+    """``d state / dt = [sigma / |L_t|, sigma / |L'_t|]`` from the no-slip pairing ``s = s'``.
+
+    Each curve parameter advances at ``sigma`` divided by its curve's speed
+    ``ds/dt``.  Shape ``(2,)``.
+    """
+    return kinematics(contact, state, sigma).rates
+
+

@@ -1,0 +1,266 @@
+r"""The Darboux frame of a curve on a surface and its invariants (Cui and Dai, eq. 1).
+
+For a curve :math:`M(t)` on a surface with unit normal :math:`n(t)`:
+
+* :math:`e_1 = M' / |M'|`, the unit tangent, and :math:`\sigma_t = |M'| = ds/dt`;
+* :math:`e_3 = n / |n|`, the unit surface normal (its sign is the curve's choice);
+* :math:`e_2 = e_3 \times e_1`, so that :math:`(e_1, e_2, e_3)` is right-handed.
+
+The frame moves by the Darboux equations (1):
+
+.. math::
+    \frac{d}{ds}\begin{bmatrix}e_1\\e_2\\e_3\end{bmatrix} =
+    \begin{bmatrix}0&k_g&k_n\\-k_g&0&\tau_g\\-k_n&-\tau_g&0\end{bmatrix}
+    \begin{bmatrix}e_1\\e_2\\e_3\end{bmatrix},
+
+so :math:`k_g = e_1'\cdot e_2 / |M'|`, :math:`k_n = e_1'\cdot e_3/|M'|` and
+:math:`\tau_g = e_2'\cdot e_3/|M'|`, with primes :math:`d/dt`.  All derivatives
+are taken by forward-mode autodiff (nested ``jax.jvp``); nothing is hand-coded.
+Flipping the normal flips :math:`e_2, e_3`, hence the signs of :math:`k_g` and
+:math:`k_n`; :math:`\tau_g` is unchanged.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import _checks
+from ._curve import Curve, surface_normal
+from ._vector import cross, dot, norm, unit
+
+Array = jax.Array
+
+
+class Frame(NamedTuple):
+    """A Darboux frame: the point and the three unit vectors, each of shape ``(3,)``.
+
+    ``e1`` is the unit tangent, ``e3`` the unit surface normal, ``e2 = e3 x e1``.
+    All in the coordinates the curve is written in.  Batched frames (from
+    ``jax.vmap``) carry leading batch axes.
+    """
+
+    point: Array
+    e1: Array
+    e2: Array
+    e3: Array
+
+    def matrix(self) -> Array:
+        """The rotation matrix with columns ``e1, e2, e3``, shape ``(..., 3, 3)``."""
+        return jnp.stack([self.e1, self.e2, self.e3], axis=-1)
+
+
+class Invariants(NamedTuple):
+    """The invariants of a framed curve at one parameter value (all scalars).
+
+    Attributes:
+        speed: ``ds/dt``, the rate of arc length per unit parameter.
+        kg: geodesic curvature, ``(de1/ds) . e2``.
+        kn: normal curvature, ``(de1/ds) . e3``.
+        tau_g: geodesic torsion, ``(de2/ds) . e3``.
+    """
+
+    speed: Array
+    kg: Array
+    kn: Array
+    tau_g: Array
+
+
+def _frame_at(curve: Curve, t: Array) -> tuple[Array, Array, Array, Array, Array]:
+    """Point, e1, e2, e3 and the speed at ``t`` (one forward-mode pass)."""
+
+    def point(s: Array) -> Array:
+        return _checks.check_output_shape(curve.point(s), (3,), "point")
+
+    p, dp = jax.jvp(point, (t,), (jnp.ones_like(t),))
+    n = _checks.check_output_shape(curve.normal(t), (3,), "normal").astype(p.dtype)
+    speed = norm(dp)
+    eps = _checks.machine_eps(p.dtype)
+    e1 = unit(dp, speed <= eps * (1.0 + norm(p)))
+    e3 = unit(n, norm(n) <= eps)
+    e2 = cross(e3, e1)
+    return p, e1, e2, e3, speed
+
+
+def frame_and_invariants(curve: Curve, t: Array) -> tuple[Frame, Invariants]:
+    """Frame and invariants together, sharing the derivative work (no checks).
+
+    This is the kernel behind :func:`darboux_frame` and :func:`invariants`; it
+    does not validate values, so it is what batched code should call.
+    """
+    (p, e1, e2, e3, speed), (_, de1, de2, _, _) = jax.jvp(
+        lambda s: _frame_at(curve, s), (t,), (jnp.ones_like(t),)
+    )
+    kg = dot(de1, e2) / speed
+    kn = dot(de1, e3) / speed
+    tau_g = dot(de2, e3) / speed
+    return Frame(p, e1, e2, e3), Invariants(speed, kg, kn, tau_g)
+
+
+def check_frame_values(curve: Curve, t: Array, frame: Frame, inv: Invariants, name: str = "curve") -> None:
+    """Eager value checks (tier 2 of :mod:`rolljax._checks`); no-op under tracing."""
+    if not _checks.is_concrete(frame, inv):
+        return
+    tv = float(np.asarray(t))
+    p = np.asarray(frame.point)
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"`{name}.point` is not finite at t={tv!r}: {p}.")
+    if not np.all(np.isfinite(np.asarray(frame.e3))):
+        raise ValueError(
+            f"`{name}.normal` is degenerate at t={tv!r}: the surface normal vanishes or is not finite "
+            "(a singular point of the surface parameterization, such as the pole of a sphere's "
+            "latitude-longitude chart). Reparameterize the surface or avoid the point."
+        )
+    if not np.all(np.isfinite(np.asarray(frame.e1))):
+        raise ValueError(
+            f"`{name}` has zero speed at t={tv!r} (|d point/dt| = {float(np.asarray(inv.speed))!r}): "
+            "the tangent, and with it the Darboux frame, is undefined there."
+        )
+    cosine = float(np.abs(np.dot(np.asarray(frame.e1), np.asarray(frame.e3))))
+    if cosine > np.sqrt(_checks.machine_eps(p.dtype)) * 100:
+        raise ValueError(
+            f"`{name}.normal` is not perpendicular to the tangent at t={tv!r} (|e1 . n| = {cosine:.3g}); "
+            "it must be the normal of a surface that contains the curve."
+        )
+    values = np.asarray(jnp.stack([inv.speed, inv.kg, inv.kn, inv.tau_g]))
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"the invariants of `{name}` are not finite at t={tv!r}: {values}.")
+
+
+def darboux_frame(curve: Curve, t: Array) -> Frame:
+    """The Darboux frame of ``curve`` at parameter ``t`` (Sec. II).
+
+    Args:
+        curve: a :class:`~rolljax.Curve`.
+        t: scalar parameter (any parameterization).
+
+    Returns:
+        :class:`Frame` ``(point, e1, e2, e3)``, each of shape ``(3,)``, in the
+        curve's coordinates.  Use ``jax.vmap`` over ``t`` for many points.
+
+    Raises:
+        ValueError: on wrong shapes; when called eagerly, also where the speed is
+        zero or the normal degenerates (under ``jit``/``vmap`` those points give NaN).
+    """
+    t = _checks.as_float_scalar(t, "t")
+    frame, inv = frame_and_invariants(curve, t)
+    check_frame_values(curve, t, frame, inv)
+    return frame
+
+
+def invariants(curve: Curve, t: Array) -> Invariants:
+    """The speed ``ds/dt`` and the invariants ``kg, kn, tau_g`` at ``t`` (eq. 1).
+
+    Args:
+        curve: a :class:`~rolljax.Curve`.
+        t: scalar parameter (any parameterization).
+
+    Returns:
+        :class:`Invariants` ``(speed, kg, kn, tau_g)``, scalars.  ``kg``, ``kn``
+        and ``tau_g`` are per unit arc length and do not depend on the
+        parameterization, the coordinates, or (for ``tau_g``) the normal's sign.
+
+    Example:
+        >>> import rolljax
+        >>> from rolljax import surfaces, paths
+        >>> helix = rolljax.curve_on_surface(surfaces.cylinder(1.0), paths.line([0.0, 0.0], [1.0, 1.0]))
+        >>> inv = rolljax.invariants(helix, 0.0)   # 45-degree helix on the unit cylinder
+        >>> [round(float(x), 5) for x in inv]      # kn = -cos^2(45deg) = -1/2, tau_g = +1/2
+        [1.41421, 0.0, -0.5, 0.5]
+    """
+    t = _checks.as_float_scalar(t, "t")
+    frame, inv = frame_and_invariants(curve, t)
+    check_frame_values(curve, t, frame, inv)
+    return inv
+
+
+class SurfaceCurvatures(NamedTuple):
+    """Principal curvatures and directions of a surface at a point.
+
+    Attributes:
+        k1, k2: principal curvatures, ``k1 >= k2``, for the normal ``normal``;
+            the normal curvature in direction ``w`` is ``II(w, w) / I(w, w)``.
+        d1, d2: unit principal directions in 3-D, ``(3,)`` each, with
+            ``(d1, d2, normal)`` right-handed.  At an umbilic point (sphere, plane)
+            every direction is principal; then ``d1`` is along ``S_u``.
+        gaussian: ``K = k1 k2 = det(II) / det(I)``.
+        mean: ``H = (k1 + k2) / 2``.
+        normal: the unit normal ``orientation * normalize(S_u x S_v)``.
+    """
+
+    k1: Array
+    k2: Array
+    d1: Array
+    d2: Array
+    gaussian: Array
+    mean: Array
+    normal: Array
+
+
+def surface_curvatures(surface: Callable[[Array], Array], uv: Array, orientation: int = 1) -> SurfaceCurvatures:
+    r"""Principal, Gaussian and mean curvature from the fundamental forms.
+
+    With :math:`I = \begin{bmatrix}E&F\\F&G\end{bmatrix}`,
+    :math:`II = \begin{bmatrix}L&M\\M&N\end{bmatrix}` (:math:`L = S_{uu}\cdot n`,
+    etc.), the shape operator :math:`I^{-1} II` is written in the orthonormal
+    tangent basis :math:`t_1 = S_u/|S_u|`, :math:`t_2 = n \times t_1`, where it is a
+    symmetric 2x2 matrix, diagonalized in closed form (no ``eigh``, so this is
+    jet-safe).  Euler's formula then reads
+    :math:`k_n = k_1\cos^2\varphi + k_2\sin^2\varphi` and
+    :math:`\tau_g = (k_2 - k_1)\sin\varphi\cos\varphi`, with :math:`\varphi` the
+    angle from ``d1`` to the curve's tangent.
+
+    Args:
+        surface: ``surface(uv) -> (3,)``.
+        uv: parameter point, shape ``(2,)``.
+        orientation: ``+1`` or ``-1``, the sign of the normal.
+
+    Returns:
+        :class:`SurfaceCurvatures`.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> c = rolljax.surface_curvatures(rolljax.surfaces.cylinder(2.0), jnp.array([0.3, 1.0]))
+        >>> round(float(c.k1), 5), round(float(c.k2), 5)  # outward normal: the circle bends away from it
+        (0.0, -0.5)
+    """
+    _checks.check_callable(surface, "surface")
+    orientation = _checks.check_orientation(orientation)
+    uv = _checks.check_array_shape(uv, "uv", (2,))
+
+    def point(x: Array) -> Array:
+        return _checks.check_output_shape(surface(x), (3,), "surface")
+
+    jac = jax.jacfwd(point)(uv)  # (3, 2)
+    hess = jax.jacfwd(jax.jacfwd(point))(uv)  # (3, 2, 2)
+    su, sv = jac[:, 0], jac[:, 1]
+    n = surface_normal(surface, uv, orientation)
+    first = jac.T @ jac
+    second = jnp.einsum("k,kij->ij", n, hess)
+    # Orthonormal tangent basis and its coordinates in (u, v).
+    t1 = unit(su, norm(su) <= 0)
+    t2 = cross(n, t1)
+    det_first = first[0, 0] * first[1, 1] - first[0, 1] ** 2
+    inv_first = jnp.array([[first[1, 1], -first[0, 1]], [-first[0, 1], first[0, 0]]]) / det_first
+    # coordinates a (2,) with a[0] S_u + a[1] S_v = t_i
+    c1 = inv_first @ jnp.array([dot(su, t1), dot(sv, t1)])
+    c2 = inv_first @ jnp.array([dot(su, t2), dot(sv, t2)])
+    a = c1 @ second @ c1
+    b = c1 @ second @ c2
+    c = c2 @ second @ c2
+    half_diff = 0.5 * (a - c)
+    disc_sq = half_diff**2 + b**2
+    umbilic = disc_sq <= (_checks.machine_eps(n.dtype) * (jnp.abs(a) + jnp.abs(c) + 1.0)) ** 2
+    disc = jnp.sqrt(jnp.where(umbilic, 1.0, disc_sq))
+    disc = jnp.where(umbilic, 0.0, disc)
+    mean = 0.5 * (a + c)
+    k1, k2 = mean + disc, mean - disc
+    # angle of d1 from t1: the eigenvector of [[a, b], [b, c]] for k1
+    phi = 0.5 * jnp.arctan2(jnp.where(umbilic, 0.0, 2 * b), jnp.where(umbilic, 1.0, a - c))
+    d1 = jnp.cos(phi) * t1 + jnp.sin(phi) * t2
+    d2 = cross(n, d1)
+    gaussian = a * c - b**2
+    return SurfaceCurvatures(k1, k2, d1, d2, gaussian, mean, n)

@@ -1,0 +1,159 @@
+r"""The rolling motion: integrate the contact state and pose B along it.
+
+No slip pairs the two curves by arc length, ``s = s'``, so the contact state
+obeys the ODE
+
+.. math:: \frac{d}{dt}\begin{bmatrix}t_A\\t_B\end{bmatrix} =
+          \sigma(t)\begin{bmatrix}1/|L_{t}(t_A)|\\1/|L'_{t}(t_B)|\end{bmatrix},
+
+with :math:`\sigma(t) = ds/dt` the rolling speed.  Given the state, B's pose is
+fixed by the coincidence of the frames (:func:`rolljax.moving_pose`), so only this
+2-D ODE is integrated; B's rotation then satisfies :math:`\dot R = [\omega]_\times R`
+with :math:`\omega` of eq. (16) (checked end to end in the tests).
+
+The integrator is the classical fourth-order Runge-Kutta method with fixed steps,
+inside ``jax.lax.scan``: ``roll`` jits, vmaps, and differentiates in forward and
+reverse mode (``jax.experimental.ode.odeint`` is reverse-mode only).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple, Union
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import _checks
+from ._contact import Contact, _check_contact, kinematics_unchecked
+from ._vector import norm
+
+Array = jax.Array
+Sigma = Union[float, Array, Callable[[Array], Array]]
+
+
+class Trajectory(NamedTuple):
+    """A sampled rolling motion; every field has a leading axis of ``steps + 1`` samples.
+
+    Attributes:
+        time: ``(n,)``, from 0 to ``duration``, the start included.
+        state: ``(n, 2)``, the contact state ``[t_fixed, t_moving]``.
+        rotation: ``(n, 3, 3)``, B's orientation (``x_A = rotation @ x_B + translation``).
+        translation: ``(n, 3)``.
+        omega: ``(n, 3)``, B's angular velocity in A's coordinates, eq. (16).
+        sigma: ``(n,)``, the rolling speed ``ds/dt`` at each sample.
+    """
+
+    time: Array
+    state: Array
+    rotation: Array
+    translation: Array
+    omega: Array
+    sigma: Array
+
+
+def sigma_function(sigma: Sigma) -> Callable[[Array], Array]:
+    """``sigma`` as a function of time: a callable is returned checked, a number made constant."""
+    if callable(sigma):
+
+        def fn(t: Array) -> Array:
+            value = jnp.asarray(sigma(t))
+            if value.shape != ():
+                raise ValueError(f"`sigma(t)` must return a scalar, got shape {value.shape}.")
+            return value
+
+        return fn
+    value = _checks.as_float_scalar(sigma, "sigma")
+    return lambda t: value + jnp.zeros_like(t)
+
+
+def _speed(curve, t: Array) -> Array:
+    _, dp = jax.jvp(lambda s: _checks.check_output_shape(curve.point(s), (3,), "point"), (t,), (jnp.ones_like(t),))
+    return norm(dp)
+
+
+def state_rates(contact: Contact, sigma: Callable[[Array], Array], t: Array, state: Array) -> Array:
+    """The right-hand side of the state ODE, ``f(t, state)`` (only first derivatives)."""
+    s = sigma(t)
+    return jnp.stack([s / _speed(contact.fixed, state[0]), s / _speed(contact.moving, state[1])])
+
+
+def _rk4_step(f: Callable, t: Array, y: Array, h: Array) -> Array:
+    k1 = f(t, y)
+    k2 = f(t + 0.5 * h, y + 0.5 * h * k1)
+    k3 = f(t + 0.5 * h, y + 0.5 * h * k2)
+    k4 = f(t + h, y + h * k3)
+    return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def integrate_states(contact: Contact, state0: Array, sigma: Callable[[Array], Array], duration: Array,
+                     steps: int, substeps: int = 1) -> tuple[Array, Array]:
+    """Times ``(steps + 1,)`` and states ``(steps + 1, 2)`` of the state ODE, by RK4 in ``lax.scan``."""
+    dtype = state0.dtype
+    duration = jnp.asarray(duration, dtype)
+    h = duration / (steps * substeps)
+
+    def f(t: Array, y: Array) -> Array:
+        return state_rates(contact, sigma, t, y)
+
+    def step(carry, i):
+        t, y = carry
+        y = jax.lax.fori_loop(0, substeps, lambda j, yy: _rk4_step(f, t + j * h, yy, h), y)
+        t_next = (i + 1) * (h * substeps)
+        return (t_next, y), y
+
+    (_, _), ys = jax.lax.scan(step, (jnp.zeros((), dtype), state0), jnp.arange(steps, dtype=dtype))
+    times = jnp.arange(steps + 1, dtype=dtype) * (h * substeps)
+    return times, jnp.concatenate([state0[None], ys], axis=0)
+
+
+def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array, steps: int,
+         substeps: int = 1) -> Trajectory:
+    r"""Roll B on A along the contact curves without slipping.
+
+    Integrates the state ODE ``d state/dt = sigma(t) [1/|L_t|, 1/|L'_t|]`` with
+    fixed-step RK4 (``steps * substeps`` steps of ``duration / (steps * substeps)``)
+    and evaluates B's pose and angular velocity (16) at the ``steps + 1`` samples.
+
+    Args:
+        contact: a :class:`~rolljax.Contact`.
+        state0: ``(2,)``, the contact state at time 0.
+        sigma: the rolling speed ``ds/dt``: a number, or a function ``sigma(t) -> ()``
+            of time (it may change sign; B then rolls back).
+        duration: total time (may be traced; differentiable).
+        steps: number of output intervals (a static Python int >= 1).
+        substeps: RK4 steps per output interval (static int >= 1); the error of
+            the state is O(h^4) with ``h = duration / (steps * substeps)``.
+
+    Returns:
+        A :class:`Trajectory`.
+
+    Example:
+        >>> import rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=1.0, curvature=0.0)
+        >>> traj = rolljax.roll(disk, [0.0, 0.0], 1.0, duration=2.0, steps=20)
+        >>> [round(float(x), 5) for x in traj.translation[-1]]  # the centre rolled 2 along x
+        [2.0, 0.0, 1.0]
+    """
+    _check_contact(contact)
+    state0 = _checks.as_state(state0, "state0")
+    for value, name in ((steps, "steps"), (substeps, "substeps")):
+        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+            raise ValueError(f"`{name}` must be a Python int >= 1 (it is static), got {value!r}.")
+    sigma_fn = sigma_function(sigma)
+    times, states = integrate_states(contact, state0, sigma_fn, duration, int(steps), int(substeps))
+    sigmas = jax.vmap(sigma_fn)(times)
+    kin = jax.vmap(lambda s, sg: kinematics_unchecked(contact, s, sg))(states, sigmas)
+    traj = Trajectory(times, states, kin.rotation, kin.translation, kin.omega, sigmas)
+    if _checks.is_concrete(traj):
+        bad = ~np.all(np.isfinite(np.asarray(states)), axis=-1) | ~np.all(
+            np.isfinite(np.asarray(kin.rotation)).reshape(len(times), -1), axis=-1
+        )
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValueError(
+                f"the motion is not finite from sample {i} (t = {float(times[i])!r}, state = "
+                f"{np.asarray(states[i])}): a curve reached a point of zero speed or a singular "
+                "normal, or sigma(t) is not finite."
+            )
+    return traj

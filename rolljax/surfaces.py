@@ -1,0 +1,223 @@
+r"""A catalogue of parametric surfaces, ``surface(uv) -> (3,)`` with ``uv`` of shape ``(2,)``.
+
+Each factory returns a plain function of ``uv``; the shape parameters are
+captured by closure, so ``jax.grad`` with respect to them works when the
+surface is built inside the differentiated function.  Every surface here is
+written with jet-safe primitives only (``sin``, ``cos``, ``sqrt``, products),
+so Taylor-mode derivatives go through.
+
+Each docstring gives the parameter domain and the direction of
+:math:`S_u \times S_v`, which is the normal :func:`rolljax.curve_on_surface` uses
+for ``orientation=+1``.  For a contact, the fixed body A needs its normal out of
+A and the moving body B its normal into B: pick ``orientation`` accordingly
+(for a solid ball B, ``orientation=-1`` on :func:`sphere`).
+
+Radii and scale factors given as Python numbers are checked to be positive;
+traced values are not checked.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import jax
+import jax.numpy as jnp
+
+from . import _checks
+from ._bezier import de_casteljau
+
+Array = jax.Array
+Surface = Callable[[Array], Array]
+
+
+def _uv(uv: Array) -> tuple[Array, Array]:
+    uv = _checks.check_array_shape(uv, "uv", (2,))
+    return uv[0], uv[1]
+
+
+def _vec3(value: Sequence[float] | Array, name: str) -> Array:
+    return _checks.check_array_shape(value, name, (3,))
+
+
+def plane(origin: Sequence[float] | Array = (0.0, 0.0, 0.0), u_axis: Sequence[float] | Array = (1.0, 0.0, 0.0),
+          v_axis: Sequence[float] | Array = (0.0, 1.0, 0.0)) -> Surface:
+    r"""The plane :math:`S(u, v) = o + u\,a + v\,b`.
+
+    Domain: all of :math:`\mathbb{R}^2`.  Normal :math:`S_u \times S_v = a \times b`
+    (``+z`` for the defaults).  ``a`` and ``b`` need not be orthogonal or unit.
+    """
+    o, a, b = _vec3(origin, "origin"), _vec3(u_axis, "u_axis"), _vec3(v_axis, "v_axis")
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        return o + u * a + v * b
+
+    return surface
+
+
+def sphere(radius: float | Array = 1.0, center: Sequence[float] | Array = (0.0, 0.0, 0.0)) -> Surface:
+    r"""Sphere :math:`S(u, v) = c + r(\sin u\cos v, \sin u\sin v, \cos u)`.
+
+    ``u`` is the colatitude in :math:`(0, \pi)`, ``v`` the longitude.  Normal
+    :math:`S_u \times S_v = r^2 \sin u \cdot` outward radial: **outward** for
+    ``0 < u < pi``.  The poles ``u = 0, pi`` are singular points of the chart.
+    """
+    _checks.check_positive(radius, "radius")
+    c = _vec3(center, "center")
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        return c + radius * jnp.stack([jnp.sin(u) * jnp.cos(v), jnp.sin(u) * jnp.sin(v), jnp.cos(u)])
+
+    return surface
+
+
+def cylinder(radius: float | Array = 1.0) -> Surface:
+    r"""Circular cylinder :math:`S(u, v) = (r\cos u, r\sin u, v)` about the z-axis.
+
+    Domain: ``u`` the angle (any), ``v`` the height (any).  Normal
+    :math:`S_u \times S_v = r(\cos u, \sin u, 0)`: **outward**.
+    """
+    _checks.check_positive(radius, "radius")
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        return jnp.stack([radius * jnp.cos(u), radius * jnp.sin(u), v])
+
+    return surface
+
+
+def cone(half_angle: float | Array = 0.5) -> Surface:
+    r"""Circular cone with apex at the origin, axis ``+z``:
+    :math:`S(u, v) = v(\sin\alpha\cos u, \sin\alpha\sin u, \cos\alpha)`.
+
+    Domain: ``u`` the angle, ``v > 0`` the distance from the apex (``v = 0`` is
+    the singular apex), ``0 < alpha < pi/2`` the half-angle.  Normal
+    :math:`S_u\times S_v = v\sin\alpha(\cos\alpha\cos u, \cos\alpha\sin u, -\sin\alpha)`:
+    **outward** (away from the axis) for ``v > 0``.
+    """
+    _checks.check_positive(half_angle, "half_angle")
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        s, c = jnp.sin(half_angle), jnp.cos(half_angle)
+        return v * jnp.stack([s * jnp.cos(u), s * jnp.sin(u), c * jnp.ones_like(u)])
+
+    return surface
+
+
+def torus(major_radius: float | Array = 2.0, minor_radius: float | Array = 0.5) -> Surface:
+    r"""Torus :math:`S(u, v) = ((R + r\cos v)\cos u, (R + r\cos v)\sin u, r\sin v)`.
+
+    ``u`` goes around the z-axis, ``v`` around the tube (``v = 0`` on the outer
+    equator); both angles, any value.  Normal
+    :math:`S_u\times S_v = r(R + r\cos v)(\cos v\cos u, \cos v\sin u, \sin v)`:
+    **outward** (away from the tube's core circle) when ``R > r``.
+    """
+    _checks.check_positive(major_radius, "major_radius")
+    _checks.check_positive(minor_radius, "minor_radius")
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        rho = major_radius + minor_radius * jnp.cos(v)
+        return jnp.stack([rho * jnp.cos(u), rho * jnp.sin(u), minor_radius * jnp.sin(v)])
+
+    return surface
+
+
+def ellipsoid(a: float | Array = 1.0, b: float | Array = 1.0, c: float | Array = 1.0) -> Surface:
+    r"""Ellipsoid :math:`S(u, v) = (a\sin u\cos v, b\sin u\sin v, c\cos u)`, semi-axes ``a, b, c``.
+
+    ``u`` in :math:`(0, \pi)`, ``v`` any; the poles ``u = 0, pi`` are singular.
+    Normal :math:`S_u\times S_v`: **outward** for ``0 < u < pi``.
+    """
+    for value, name in ((a, "a"), (b, "b"), (c, "c")):
+        _checks.check_positive(value, name)
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        return jnp.stack([a * jnp.sin(u) * jnp.cos(v), b * jnp.sin(u) * jnp.sin(v), c * jnp.cos(u)])
+
+    return surface
+
+
+def paraboloid(a: float | Array = 1.0, b: float | Array = 1.0) -> Surface:
+    r"""The graph :math:`z = (a u^2 + b v^2)/2`, :math:`S(u, v) = (u, v, (a u^2 + b v^2)/2)`.
+
+    Domain: all of :math:`\mathbb{R}^2`.  ``a = b`` gives the paraboloid of
+    revolution of the paper's Sec. V-B, ``a b < 0`` a saddle.  Normal
+    :math:`S_u\times S_v = (-a u, -b v, 1)`: **upward** (``+z`` side; for
+    ``a, b > 0`` that is towards the inside of the bowl).  The curvatures at the
+    origin are ``a`` and ``b`` for this normal.
+    """
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        return jnp.stack([u, v, 0.5 * (a * u**2 + b * v**2)])
+
+    return surface
+
+
+def surface_of_revolution(profile: Callable[[Array], Array]) -> Surface:
+    r"""Revolve a profile about the z-axis: :math:`S(u, v) = (r(v)\cos u, r(v)\sin u, z(v))`.
+
+    Args:
+        profile: ``profile(v) -> (2,)``, the meridian ``(r(v), z(v))`` with
+            ``r > 0``, for a scalar ``v``.
+
+    ``u`` is the angle, ``v`` the profile parameter.  Normal
+    :math:`S_u\times S_v = r(z'\cos u, z'\sin u, -r')`: **outward** (away from
+    the axis) where ``z`` increases with ``v``.
+    """
+    _checks.check_callable(profile, "profile")
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        rz = _checks.check_output_shape(profile(v), (2,), "profile")
+        return jnp.stack([rz[0] * jnp.cos(u), rz[0] * jnp.sin(u), rz[1]])
+
+    return surface
+
+
+def graph(f: Callable[[Array, Array], Array]) -> Surface:
+    r"""The graph :math:`z = f(x, y)`: :math:`S(u, v) = (u, v, f(u, v))`.
+
+    Args:
+        f: ``f(x, y) -> ()``, for scalar ``x, y``.
+
+    Domain: where ``f`` is defined.  Normal :math:`S_u\times S_v = (-f_x, -f_y, 1)`:
+    **upward**.
+    """
+    _checks.check_callable(f, "f")
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        z = jnp.asarray(f(u, v))
+        if z.shape != ():
+            raise ValueError(f"`f` must return a scalar, got shape {z.shape}.")
+        return jnp.stack([u, v, z])
+
+    return surface
+
+
+def bezier_patch(control_points: Array) -> Surface:
+    r"""Tensor-product Bezier patch :math:`S(u, v) = \sum_{ij} B_i^n(u) B_j^m(v) P_{ij}`.
+
+    Args:
+        control_points: shape ``(n + 1, m + 1, 3)``, degrees ``n, m >= 1``.
+
+    Domain: :math:`[0, 1]^2` (the polynomial extends beyond it).  Normal
+    :math:`S_u\times S_v`: for a patch whose control net runs ``+x`` along ``i``
+    and ``+y`` along ``j``, that is ``+z``.  Differentiable in the control points.
+    """
+    cp = jnp.asarray(control_points)
+    if cp.ndim != 3 or cp.shape[-1] != 3 or cp.shape[0] < 2 or cp.shape[1] < 2:
+        raise ValueError(
+            "`control_points` must have shape (n + 1, m + 1, 3) with n, m >= 1, " f"got shape {cp.shape}."
+        )
+
+    def surface(uv: Array) -> Array:
+        u, v = _uv(uv)
+        return de_casteljau(de_casteljau(cp, u), v)
+
+    return surface
