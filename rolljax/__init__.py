@@ -26,6 +26,14 @@ from ._curve import Curve as Curve
 from ._curve import curve_on_implicit as curve_on_implicit
 from ._curve import curve_on_surface as curve_on_surface
 from ._curve import surface_normal as surface_normal
+from ._forward import ContactPoint as ContactPoint
+from ._forward import ForwardTrajectory as ForwardTrajectory
+from ._forward import RelativeCurvature as RelativeCurvature
+from ._forward import contact_angle as contact_angle
+from ._forward import contact_pose as contact_pose
+from ._forward import relative_curvature as relative_curvature
+from ._forward import roll_along as roll_along
+from ._forward import roll_forward as roll_forward
 from ._frame import Frame as Frame
 from ._frame import Invariants as Invariants
 from ._frame import SurfaceCurvatures as SurfaceCurvatures

@@ -1,11 +1,14 @@
 """Bernstein polynomials and Bezier evaluation, shared by Bezier paths and patches.
 
-Evaluated by de Casteljau's algorithm (a Python loop over the *degree*, which is
-static and small, never over points): stable, jet-safe (only multiply and add),
-and differentiable in the control points.
+The basis is evaluated term by term, ``C(n, i) t^i (1 - t)^(n - i)``, with a
+Python loop over the *degree* (static and small), never over points: it uses
+only multiplications and integer powers, so it is jet-safe and differentiable in
+the control points.
 """
 
 from __future__ import annotations
+
+from math import comb
 
 import jax
 import jax.numpy as jnp
@@ -13,12 +16,16 @@ import jax.numpy as jnp
 Array = jax.Array
 
 
-def de_casteljau(control: Array, t: Array) -> Array:
+def bernstein(degree: int, t: Array) -> Array:
+    """The ``degree + 1`` Bernstein basis polynomials at scalar ``t``, shape ``(degree + 1,)``."""
+    s = 1.0 - t
+    return jnp.stack([comb(degree, i) * t**i * s ** (degree - i) for i in range(degree + 1)])
+
+
+def bezier_point(control: Array, t: Array) -> Array:
     """The Bezier curve with control points ``control[i]`` (axis 0) at scalar ``t``.
 
     ``control`` has shape ``(n + 1, ...)``; the result has shape ``control.shape[1:]``.
     """
-    pts = control
-    while pts.shape[0] > 1:
-        pts = (1.0 - t) * pts[:-1] + t * pts[1:]
-    return pts[0]
+    basis = bernstein(control.shape[0] - 1, t).astype(control.dtype)
+    return jnp.tensordot(basis, control, axes=1)

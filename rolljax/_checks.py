@@ -106,6 +106,17 @@ def check_positive(value: Any, name: str) -> None:
             raise ValueError(f"`{name}` must be a positive number, got {arr.item()!r}.")
 
 
+def as_curve(curve: Any, name: str = "curve") -> Any:
+    from ._curve import Curve  # local import: _curve imports this module
+
+    if not isinstance(curve, Curve):
+        raise TypeError(
+            f"`{name}` must be a rolljax.Curve, got {type(curve).__name__}; build one with "
+            "rolljax.Curve(point, normal), rolljax.curve_on_surface or rolljax.curve_on_implicit."
+        )
+    return curve
+
+
 def check_orientation(orientation: Any) -> int:
     if orientation not in (1, -1):
         raise ValueError(f"`orientation` must be +1 or -1, got {orientation!r}.")

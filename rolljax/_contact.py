@@ -53,11 +53,7 @@ class Contact:
 
     def __post_init__(self) -> None:
         for name in ("fixed", "moving"):
-            if not isinstance(getattr(self, name), Curve):
-                raise TypeError(
-                    f"`{name}` must be a rolljax.Curve, got {type(getattr(self, name)).__name__}; "
-                    "build one with rolljax.Curve, rolljax.curve_on_surface or rolljax.curve_on_implicit."
-                )
+            _checks.as_curve(getattr(self, name), name)
 
 
 jax.tree_util.register_dataclass(Contact, data_fields=["fixed", "moving"], meta_fields=[])
@@ -120,6 +116,9 @@ def kinematics_unchecked(contact: Contact, state: Array, sigma: Array) -> Kinema
     return Kinematics(fa, fb, ia, ib, induced, omega, omega_frame, rotation, translation, rates)
 
 
+_kinematics_jit = jax.jit(kinematics_unchecked, static_argnums=0)  # see _frame._frame_and_invariants_jit
+
+
 def kinematics(contact: Contact, state: Array, sigma: Array = 1.0) -> Kinematics:
     """Frames, invariants, omega, pose and rates at one contact state, in one pass.
 
@@ -138,7 +137,7 @@ def kinematics(contact: Contact, state: Array, sigma: Array = 1.0) -> Kinematics
     _check_contact(contact)
     state = _checks.as_state(state)
     sigma = _as_sigma(sigma)
-    kin = kinematics_unchecked(contact, state, sigma)
+    kin = _kinematics_jit(contact, state, sigma)
     check_frame_values(contact.fixed, state[0], kin.frame_fixed, kin.invariants_fixed, "contact.fixed")
     check_frame_values(contact.moving, state[1], kin.frame_moving, kin.invariants_moving, "contact.moving")
     return kin

@@ -100,6 +100,13 @@ def frame_and_invariants(curve: Curve, t: Array) -> tuple[Frame, Invariants]:
     return Frame(p, e1, e2, e3), Invariants(speed, kg, kn, tau_g)
 
 
+# Public entry points call the kernel through jit (the curve is static, hashed by the
+# identity of its callables): an eager call then costs one dispatch instead of ~100
+# op-by-op dispatches (0.35 ms against 86 ms measured for `angular_velocity`).  Under
+# an outer transformation the inner jit is simply inlined.
+_frame_and_invariants_jit = jax.jit(frame_and_invariants, static_argnums=0)
+
+
 def check_frame_values(curve: Curve, t: Array, frame: Frame, inv: Invariants, name: str = "curve") -> None:
     """Eager value checks (tier 2 of :mod:`rolljax._checks`); no-op under tracing."""
     if not _checks.is_concrete(frame, inv):
@@ -146,7 +153,7 @@ def darboux_frame(curve: Curve, t: Array) -> Frame:
         zero or the normal degenerates (under ``jit``/``vmap`` those points give NaN).
     """
     t = _checks.as_float_scalar(t, "t")
-    frame, inv = frame_and_invariants(curve, t)
+    frame, inv = _frame_and_invariants_jit(_checks.as_curve(curve), t)
     check_frame_values(curve, t, frame, inv)
     return frame
 
@@ -172,7 +179,7 @@ def invariants(curve: Curve, t: Array) -> Invariants:
         [1.41421, 0.0, -0.5, 0.5]
     """
     t = _checks.as_float_scalar(t, "t")
-    frame, inv = frame_and_invariants(curve, t)
+    frame, inv = _frame_and_invariants_jit(_checks.as_curve(curve), t)
     check_frame_values(curve, t, frame, inv)
     return inv
 

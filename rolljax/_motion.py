@@ -18,6 +18,7 @@ reverse mode (``jax.experimental.ode.odeint`` is reverse-mode only).
 
 from __future__ import annotations
 
+import functools
 from typing import Callable, NamedTuple, Union
 
 import jax
@@ -107,6 +108,17 @@ def integrate_states(contact: Contact, state0: Array, sigma: Callable[[Array], A
     return times, jnp.concatenate([state0[None], ys], axis=0)
 
 
+@functools.partial(jax.jit, static_argnums=(0, 1, 5, 6))
+def _roll(contact: Contact, sigma: Callable | None, state0: Array, sigma_value: Array, duration: Array,
+          steps: int, substeps: int) -> Trajectory:
+    """The jitted body of :func:`roll`; ``sigma`` is the user's callable (static) or None."""
+    sigma_fn = sigma_function(sigma if sigma is not None else sigma_value)
+    times, states = integrate_states(contact, state0, sigma_fn, duration, steps, substeps)
+    sigmas = jax.vmap(sigma_fn)(times)
+    kin = jax.vmap(lambda s, sg: kinematics_unchecked(contact, s, sg))(states, sigmas)
+    return Trajectory(times, states, kin.rotation, kin.translation, kin.omega, sigmas)
+
+
 def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array, steps: int,
          substeps: int = 1) -> Trajectory:
     r"""Roll B on A along the contact curves without slipping.
@@ -140,14 +152,15 @@ def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array,
     for value, name in ((steps, "steps"), (substeps, "substeps")):
         if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
             raise ValueError(f"`{name}` must be a Python int >= 1 (it is static), got {value!r}.")
-    sigma_fn = sigma_function(sigma)
-    times, states = integrate_states(contact, state0, sigma_fn, duration, int(steps), int(substeps))
-    sigmas = jax.vmap(sigma_fn)(times)
-    kin = jax.vmap(lambda s, sg: kinematics_unchecked(contact, s, sg))(states, sigmas)
-    traj = Trajectory(times, states, kin.rotation, kin.translation, kin.omega, sigmas)
+    if callable(sigma):
+        sigma_value = jnp.zeros((), state0.dtype)
+    else:
+        sigma_value, sigma = _checks.as_float_scalar(sigma, "sigma"), None
+    traj = _roll(contact, sigma, state0, sigma_value, duration, int(steps), int(substeps))
     if _checks.is_concrete(traj):
-        bad = ~np.all(np.isfinite(np.asarray(states)), axis=-1) | ~np.all(
-            np.isfinite(np.asarray(kin.rotation)).reshape(len(times), -1), axis=-1
+        states, times = np.asarray(traj.state), np.asarray(traj.time)
+        bad = ~np.all(np.isfinite(states), axis=-1) | ~np.all(
+            np.isfinite(np.asarray(traj.rotation)).reshape(len(times), -1), axis=-1
         )
         if bad.any():
             i = int(np.argmax(bad))

@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 
 from . import _checks
-from ._bezier import de_casteljau
+from ._bezier import bezier_point
 
 Array = jax.Array
 Path = Callable[[Array], Array]
@@ -69,6 +69,6 @@ def bezier(control_points: Array) -> Path:
         raise ValueError(f"`control_points` must have shape (n + 1, 2) with n >= 1, got shape {cp.shape}.")
 
     def path(t: Array) -> Array:
-        return de_casteljau(cp, t)
+        return bezier_point(cp, t)
 
     return path

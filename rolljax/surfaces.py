@@ -24,7 +24,7 @@ import jax
 import jax.numpy as jnp
 
 from . import _checks
-from ._bezier import de_casteljau
+from ._bezier import bezier_point
 
 Array = jax.Array
 Surface = Callable[[Array], Array]
@@ -218,6 +218,6 @@ def bezier_patch(control_points: Array) -> Surface:
 
     def surface(uv: Array) -> Array:
         u, v = _uv(uv)
-        return de_casteljau(de_casteljau(cp, u), v)
+        return bezier_point(bezier_point(cp, u), v)
 
     return surface

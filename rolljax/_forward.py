@@ -1,0 +1,721 @@
+r"""The forward problem: from B's angular velocity to the contact paths on both surfaces.
+
+The paper goes from two contact curves to B's angular velocity (eq. 16).  Here
+the direction is reversed, as in Montana's contact equations (1988): given
+B's angular velocity :math:`\omega(t)` relative to A, find where the contact
+goes on each surface and where B ends up.  The full derivation is in
+``docs/forward.md``; in short:
+
+**Conventions.**  A is fixed, ``fixed_surface(uv) -> (3,)`` in A's coordinates,
+normal ``fixed_orientation * normalize(S_u x S_v)`` pointing **out of A**.  B
+moves, ``moving_surface(uv) -> (3,)`` in B's coordinates, normal
+``moving_orientation * normalize(S_u x S_v)`` pointing **into B** (the defaults
+``+1`` and ``-1`` fit the outward charts of :mod:`rolljax.surfaces`, e.g. a
+plane or torus as A and a ball as B).  The pose is ``x_A = R x_B + T``.  Each
+surface carries its *contact frame*, the Darboux frame of its ``u``-line:
+:math:`t_1 = S_u/|S_u|`, :math:`t_2 = n\times t_1`, :math:`n`.  The relative
+angle :math:`\psi` is the angle from A's :math:`t_1` to B's :math:`t_1` (carried
+into A by ``R``), positive about the common normal:
+:math:`R\,t_1^B = \cos\psi\,t_1^A + \sin\psi\,t_2^A`.  The state
+``(uv_fixed, uv_moving, psi)`` fixes the pose,
+:math:`R = F_A R_z(\psi) F_B^\top`, :math:`T = S_A - R S_B` (:math:`F` = columns
+:math:`t_1, t_2, n`), so the frames coincide at the contact by construction.
+
+**Rolling.**  With the shape operator :math:`S = -dn`, so that
+:math:`k_n(w) = \langle Sw, w\rangle` and :math:`\tau_g(w) = \langle Sw, n\times w\rangle`
+(Darboux eq. 1: :math:`de_3/ds = -k_n e_1 - \tau_g e_2`), differentiating
+:math:`n_A = R n_B` along the motion gives
+
+.. math:: (S_B - S_A)\,v = \omega\times n,
+
+which is eq. (16)'s tangential part, :math:`\omega_t = \sigma(-\tau_g^* e_1 + k_n^* e_2)`,
+solved for the contact velocity :math:`v = \sigma e_1` (``S_B`` carried into A's
+frame).  No slip gives B's contact velocity :math:`R^\top v`.  The relative
+curvature :math:`S_B - S_A` is singular for a cylinder or cone on a plane (line
+contact) or a ball in a cup of its own radius; there :math:`\omega` does not
+determine :math:`v`.
+
+**Spin.**  With :math:`\kappa = \langle \dot t_1, t_2\rangle` the turning rate of a
+surface's contact frame along the motion (its connection, i.e. the
+Christoffel terms, :math:`\kappa = \langle \partial_j S_u, t_2\rangle \dot u^j / |S_u|`),
+
+.. math:: \dot\psi = \omega_z + \kappa_B - \kappa_A,
+
+which along the contact curves is eq. (15)'s :math:`\omega_z = -\sigma k_g^*`.
+
+:func:`roll_forward` integrates ``(uv_fixed, uv_moving, psi)`` for a given
+:math:`\omega(t)`; :func:`roll_along` instead prescribes the path on A and the
+spin (default 0, pure rolling: eq. 17, :math:`k_g = k_g'`) and returns B's
+partner path, which needs no inversion of :math:`S_B - S_A`.  Both use
+fixed-step RK4 in ``lax.scan`` (the integrator of :func:`rolljax.roll`): they
+jit, vmap and differentiate in forward and reverse mode.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple, Union
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import _checks
+from ._vector import cross, dot, norm, unit
+
+Array = jax.Array
+Surface = Callable[[Array], Array]
+Omega = Union[Array, Callable[[Array], Array]]
+Spin = Union[float, Array, Callable[[Array], Array]]
+
+_OMEGA_COORDINATES = ("fixed", "contact")
+
+
+class ContactPoint(NamedTuple):
+    """A contact between the two surfaces: the parameters on each and the relative angle.
+
+    Attributes:
+        uv_fixed: ``(2,)``, the contact's parameters on A.
+        uv_moving: ``(2,)``, the contact's parameters on B.
+        angle: ``()``, the angle ``psi`` from A's reference direction
+            ``S_u / |S_u|`` to B's (carried into A), positive about the common
+            normal.  :func:`contact_angle` computes it from a rotation.
+
+    Batched contact points (leading axes on every field) are mapped with ``jax.vmap``.
+    """
+
+    uv_fixed: Array
+    uv_moving: Array
+    angle: Array
+
+
+class RelativeCurvature(NamedTuple):
+    """The relative curvature form at a contact, in A's contact frame ``(t1, t2)``.
+
+    Attributes:
+        matrix: ``(2, 2)``, ``S_B - S_A``, symmetric.
+        fixed: ``(2, 2)``, A's shape operator ``S_A``.
+        moving: ``(2, 2)``, B's shape operator, carried into A's frame by the angle.
+        rcond: ``()``, ``min |eig(S_B - S_A)| / (|S_A| + |S_B|)`` (spectral norms),
+            in ``[0, 1]``; the rolling is undetermined when it is at most
+            ``rolljax``'s epsilon (1e-10 in float64, 1e-5 in float32).
+    """
+
+    matrix: Array
+    fixed: Array
+    moving: Array
+    rcond: Array
+
+
+class ForwardTrajectory(NamedTuple):
+    """A sampled rolling motion; every field has a leading axis of ``steps + 1`` samples.
+
+    Attributes:
+        time: ``(n,)``, from 0 to ``duration``.
+        uv_fixed: ``(n, 2)``, the contact path on A (parameters).
+        uv_moving: ``(n, 2)``, the contact path on B (parameters).
+        angle: ``(n,)``, the relative angle ``psi`` (continuous, not wrapped).
+        rotation: ``(n, 3, 3)``, B's orientation, ``x_A = rotation @ x_B + translation``.
+        translation: ``(n, 3)``.
+        omega: ``(n, 3)``, B's angular velocity relative to A, in A's coordinates.
+        velocity: ``(n, 3)``, the contact point's velocity on A, in A's coordinates
+            (``rotation.T @ velocity`` is its velocity on B, in B's coordinates).
+        speed: ``(n,)``, the rolling speed ``sigma = |velocity| = ds/dt >= 0``.
+        direction: ``(n, 3)``, the rolling direction ``e1 = velocity / speed`` (A's
+            coordinates); the zero vector where the contact is at rest.
+        uv_fixed_rate, uv_moving_rate: ``(n, 2)``, ``d uv / dt`` on A and on B
+            (with the samples they give a cubic Hermite interpolant of the paths).
+        angle_rate: ``(n,)``, ``d psi / dt``.
+        rcond: ``(n,)``, how far the relative curvature ``S_B - S_A`` is from
+            singular (see :class:`RelativeCurvature`); :func:`roll_forward` needs
+            it above 1e-10 (float64).
+    """
+
+    time: Array
+    uv_fixed: Array
+    uv_moving: Array
+    angle: Array
+    rotation: Array
+    translation: Array
+    omega: Array
+    velocity: Array
+    speed: Array
+    direction: Array
+    uv_fixed_rate: Array
+    uv_moving_rate: Array
+    angle_rate: Array
+    rcond: Array
+
+
+# ----------------------------------------------------------------------------- local geometry
+
+
+class _Local(NamedTuple):
+    """First- and second-order geometry of a surface at one parameter point."""
+
+    point: Array  # (3,)
+    jac: Array  # (3, 2), [S_u, S_v]
+    frame: Array  # (3, 3), columns t1, t2, n
+    coords: Array  # (2, 2), column i = uv-coordinates of t_i
+    shape: Array  # (2, 2), shape operator in (t1, t2): kn(w) = <S w, w>
+    connection: Array  # (2,), turning rate of t1 about n = connection . d uv/dt
+    regular: Array  # bool, False where S_u x S_v degenerates
+
+
+def _local(surface: Surface, uv: Array, orientation: int, name: str) -> _Local:
+    r"""The contact frame, shape operator and connection of ``surface`` at ``uv``.
+
+    With :math:`E, F, G` the first and :math:`L, M, N` the second fundamental form,
+    :math:`t_1 = S_u/\sqrt E` and :math:`t_2 = n \times t_1 = x S_u + y S_v`, where
+    :math:`(x, y) = (t_2\cdot S_v)(-F, E)/(EG - F^2)`.  In the basis :math:`(t_1, t_2)`
+    the shape operator is :math:`[[L/E, (xL + yM)/\sqrt E], [\cdot, x^2L + 2xyM + y^2N]]`
+    and :math:`t_1` turns about :math:`n` at the rate
+    :math:`(S_{uu}\cdot t_2\,\dot u + S_{uv}\cdot t_2\,\dot v)/\sqrt E`.  Written with
+    3-vector dot products only (no small matmuls): it compiles about twice as fast.
+    """
+
+    def point(x: Array) -> Array:
+        return _checks.check_output_shape(surface(x), (3,), name)
+
+    eu = jnp.array([1.0, 0.0], uv.dtype)
+    ev = jnp.array([0.0, 1.0], uv.dtype)
+
+    def partial(direction: Array) -> Callable[[Array], tuple[Array, Array]]:
+        return lambda x: jax.jvp(point, (x,), (direction,))
+
+    (p, su), (_, suu) = jax.jvp(partial(eu), (uv,), (eu,))
+    (_, sv), (_, svv) = jax.jvp(partial(ev), (uv,), (ev,))
+    _, (_, suv) = jax.jvp(partial(eu), (uv,), (ev,))
+    cr = cross(su, sv)
+    # same criterion as rolljax.surface_normal: |S_u x S_v| <= eps |S_u| |S_v|
+    singular = norm(cr) <= _checks.machine_eps(cr.dtype) * norm(su) * norm(sv)
+    n = orientation * unit(cr, singular)
+    t1 = unit(su, singular)
+    t2 = cross(n, t1)
+    root_e = jnp.where(singular, 1.0, norm(su))
+    e, f, g = dot(su, su), dot(su, sv), dot(sv, sv)
+    scale = dot(sv, t2) / jnp.where(singular, 1.0, e * g - f * f)
+    x, y = -f * scale, e * scale
+    ll, mm, nn = dot(suu, n), dot(suv, n), dot(svv, n)
+    a = ll / (root_e * root_e)
+    b = (x * ll + y * mm) / root_e
+    c = x * x * ll + 2.0 * x * y * mm + y * y * nn
+    shape = jnp.stack([jnp.stack([a, b]), jnp.stack([b, c])])
+    coords = jnp.stack([jnp.stack([1.0 / root_e, x]), jnp.stack([jnp.zeros_like(x), y])])
+    connection = jnp.stack([dot(suu, t2), dot(suv, t2)]) / root_e
+    frame = jnp.stack([t1, t2, n], axis=-1)
+    return _Local(p, jnp.stack([su, sv], axis=-1), frame, coords, shape, connection, ~singular)
+
+
+def _rot2(angle: Array) -> Array:
+    c, s = jnp.cos(angle), jnp.sin(angle)
+    return jnp.stack([jnp.stack([c, -s]), jnp.stack([s, c])])
+
+
+def _pose(ga: _Local, gb: _Local, angle: Array) -> tuple[Array, Array]:
+    c, s = jnp.cos(angle), jnp.sin(angle)
+    z, o = jnp.zeros_like(c), jnp.ones_like(c)
+    rz = jnp.stack([jnp.stack([c, -s, z]), jnp.stack([s, c, z]), jnp.stack([z, z, o])])
+    rotation = ga.frame @ rz @ gb.frame.T
+    return rotation, ga.point - rotation @ gb.point
+
+
+def _sym_eigs(m: Array) -> tuple[Array, Array]:
+    """Eigenvalues (mean - d, mean + d) of a symmetric 2x2 matrix, with a safe square root."""
+    mean = 0.5 * (m[0, 0] + m[1, 1])
+    d = norm(jnp.stack([0.5 * (m[0, 0] - m[1, 1]), 0.5 * (m[0, 1] + m[1, 0])]))
+    return mean - d, mean + d
+
+
+def _relative(ga: _Local, gb: _Local, angle: Array) -> RelativeCurvature:
+    q = _rot2(angle)
+    moving = q @ gb.shape @ q.T
+    k = moving - ga.shape
+    lo, hi = _sym_eigs(k)
+    smallest = jnp.minimum(jnp.abs(lo), jnp.abs(hi))
+    scale = sum(jnp.maximum(jnp.abs(a), jnp.abs(b)) for a, b in (_sym_eigs(ga.shape), _sym_eigs(moving)))
+    rcond = jnp.where(scale > 0, smallest / jnp.where(scale > 0, scale, 1.0), 0.0)
+    return RelativeCurvature(k, ga.shape, moving, rcond)
+
+
+def _is_singular(rel: RelativeCurvature) -> Array:
+    return rel.rcond <= _checks.epsilon(rel.rcond.dtype)
+
+
+# ----------------------------------------------------------------------------- rates of the state
+
+
+class _Rates(NamedTuple):
+    d_uv_fixed: Array  # (2,)
+    d_uv_moving: Array  # (2,)
+    d_angle: Array  # ()
+    omega: Array  # (3,), A's coordinates
+    velocity: Array  # (3,), A's coordinates
+    rcond: Array  # (), of the relative curvature
+
+
+def _transport(ga: _Local, gb: _Local, angle: Array, v: Array, d_uv_fixed: Array, spin: Array) -> tuple[Array, Array]:
+    """B's parameter rates and the angle rate, from the contact velocity ``v`` in A's frame.
+
+    No slip: B's contact moves with ``R^T v``, whose components in B's frame are
+    ``Rz(psi)^T v``.  Spin: ``psi' = omega_z + kappa_B - kappa_A``.
+    """
+    d_uv_moving = gb.coords @ (_rot2(angle).T @ v)
+    d_angle = spin + dot(gb.connection, d_uv_moving) - dot(ga.connection, d_uv_fixed)
+    return d_uv_moving, d_angle
+
+
+def _forward_rates(ga: _Local, gb: _Local, angle: Array, omega_frame: Array) -> _Rates:
+    """Rates for a given omega, components ``omega_frame`` along A's contact frame."""
+    rel = _relative(ga, gb, angle)
+    singular = _is_singular(rel)
+    (a, b), (_, c) = rel.matrix
+    r1, r2 = omega_frame[1], -omega_frame[0]  # omega x n in (t1, t2)
+    det = jnp.where(singular, 1.0, a * c - b * b)
+    v = jnp.stack([c * r1 - b * r2, a * r2 - b * r1]) / det
+    v = jnp.where(singular, jnp.nan, v)  # safe where: no NaN reaches other lanes' gradients
+    d_uv_fixed = ga.coords @ v
+    d_uv_moving, d_angle = _transport(ga, gb, angle, v, d_uv_fixed, omega_frame[2])
+    return _Rates(d_uv_fixed, d_uv_moving, d_angle, ga.frame @ omega_frame, ga.frame[:, :2] @ v, rel.rcond)
+
+
+def _along_rates(ga: _Local, gb: _Local, angle: Array, d_uv_fixed: Array, spin: Array) -> _Rates:
+    """Rates for a prescribed path on A (its rate ``d_uv_fixed``) and spin."""
+    velocity = ga.jac @ d_uv_fixed
+    v = ga.frame[:, :2].T @ velocity
+    rel = _relative(ga, gb, angle)
+    r = rel.matrix @ v  # = omega_t x n, eq. (16)
+    omega = ga.frame @ jnp.stack([-r[1], r[0], spin])
+    d_uv_moving, d_angle = _transport(ga, gb, angle, v, d_uv_fixed, spin)
+    return _Rates(d_uv_fixed, d_uv_moving, d_angle, omega, velocity, rel.rcond)
+
+
+def _as_rhs(rates: _Rates, with_fixed: bool) -> Array:
+    parts = [rates.d_uv_fixed] if with_fixed else []
+    return jnp.concatenate(parts + [rates.d_uv_moving, rates.d_angle[None]])
+
+
+# ----------------------------------------------------------------------------- integration
+
+
+def _integrate(evaluate: Callable, rhs: Callable, y0: Array, duration: Array, steps: int,
+               substeps: int) -> tuple[Array, Array, object]:
+    """Classical RK4 with fixed steps in ``lax.scan``; returns times, states and samples.
+
+    ``evaluate(t, y)`` returns a pytree of everything wanted at a point (rates,
+    geometry) and ``rhs(out)`` the state derivative from it.  The result is
+    ``(times (n,), states (n, dim), outs)`` with ``n = steps + 1`` and ``outs``
+    the pytree ``evaluate(times[i], states[i])`` stacked along axis 0.
+
+    Why not ``rolljax._motion._rk4_step``: it inlines ``f`` four times, and
+    sampling with a separate ``vmap(evaluate)`` adds a fifth copy.  Here the
+    four stages run in a ``fori_loop`` (one copy of ``evaluate``), the samples
+    are the first stages, kept with a ``where``, and a last scan iteration with
+    step 0 samples the end point.  Measured on the Viviani pair, 100 steps, 2
+    busy CPU cores: compile 5.4 s -> about 2 s, run 2.5 ms -> 1.3 ms.
+    """
+    h = duration / (steps * substeps)
+    node = jnp.array([0.0, 0.5, 0.5, 1.0], y0.dtype)
+    weight = jnp.array([1.0, 2.0, 2.0, 1.0], y0.dtype) / 6.0
+    blank = jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(evaluate, y0[0], y0))
+
+    def keep_first(index: Array, kept: object, new: object) -> object:
+        return jax.tree_util.tree_map(lambda old, x: jnp.where(index == 0, x, old), kept, new)
+
+    def rk4(t: Array, y: Array, h: Array, kept: object) -> tuple[Array, object]:
+        def stage(i: Array, carry: tuple[Array, Array, object]) -> tuple[Array, Array, object]:
+            k, acc, kept = carry
+            out = evaluate(t + node[i] * h, y + (node[i] * h) * k)
+            k = rhs(out)
+            return k, acc + weight[i] * k, keep_first(i, kept, out)
+
+        _, acc, kept = jax.lax.fori_loop(0, 4, stage, (jnp.zeros_like(y), jnp.zeros_like(y), kept))
+        return y + h * acc, kept
+
+    def step(y: Array, i: Array) -> tuple[Array, tuple[Array, object]]:
+        t = i * (h * substeps)
+        hi = jnp.where(i < steps, h, jnp.zeros_like(h))  # the extra last iteration only samples
+
+        def sub(j: Array, carry: tuple[Array, object]) -> tuple[Array, object]:
+            yy, kept = carry
+            yy, out = rk4(t + j * hi, yy, hi, blank)
+            return yy, keep_first(j, kept, out)
+
+        y_next, kept = jax.lax.fori_loop(0, substeps, sub, (y, blank))
+        return y_next, (y, kept)
+
+    _, (ys, outs) = jax.lax.scan(step, y0, jnp.arange(steps + 1, dtype=y0.dtype))
+    return jnp.arange(steps + 1, dtype=y0.dtype) * (h * substeps), ys, outs
+
+
+def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates) -> ForwardTrajectory:
+    rotation, translation = jax.vmap(_pose)(ga, gb, ys[:, 4])
+    speed = norm(rates.velocity)
+    moving = speed > 0
+    direction = jnp.where(moving[:, None], rates.velocity / jnp.where(moving, speed, 1.0)[:, None], 0.0)
+    return ForwardTrajectory(
+        times, ys[:, 0:2], ys[:, 2:4], ys[:, 4], rotation, translation, rates.omega, rates.velocity, speed,
+        direction, rates.d_uv_fixed, rates.d_uv_moving, rates.d_angle, rates.rcond,
+    )
+
+
+# ----------------------------------------------------------------------------- argument handling
+
+
+def _check_steps(steps: int, substeps: int) -> None:
+    for value, name in ((steps, "steps"), (substeps, "substeps")):
+        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+            raise ValueError(f"`{name}` must be a Python int >= 1 (it is static), got {value!r}.")
+
+
+def _check_surfaces(fixed_surface: Surface, moving_surface: Surface, fixed_orientation: int,
+                    moving_orientation: int) -> tuple[int, int]:
+    _checks.check_callable(fixed_surface, "fixed_surface")
+    _checks.check_callable(moving_surface, "moving_surface")
+    orientations = []
+    for value, name in ((fixed_orientation, "fixed_orientation"), (moving_orientation, "moving_orientation")):
+        if isinstance(value, bool) or value not in (1, -1):
+            raise ValueError(f"`{name}` must be +1 or -1, got {value!r}.")
+        orientations.append(int(value))
+    return orientations[0], orientations[1]
+
+
+def _as_contact_point(contact: ContactPoint, name: str = "contact0") -> ContactPoint:
+    if not isinstance(contact, tuple) or len(contact) != 3:
+        raise TypeError(
+            f"`{name}` must be a rolljax.ContactPoint(uv_fixed, uv_moving, angle), got {type(contact).__name__}."
+        )
+    uv_a = _checks.check_array_shape(contact[0], f"{name}.uv_fixed", (2,))
+    uv_b = _checks.check_array_shape(contact[1], f"{name}.uv_moving", (2,))
+    angle = _checks.as_float_scalar(contact[2], f"{name}.angle")
+    dtype = jnp.result_type(uv_a, uv_b, angle)
+    return ContactPoint(uv_a.astype(dtype), uv_b.astype(dtype), angle.astype(dtype))
+
+
+def _time_function(value: object, name: str, shape: tuple[int, ...]) -> Callable[[Array], Array]:
+    """A callable of time checked to return ``shape``, or a constant made into one.
+
+    (``rolljax._motion.sigma_function`` does this for scalars, but its messages
+    name ``sigma``.)
+    """
+    if callable(value):
+        what = f"{name}(t)"
+
+        def fn(t: Array) -> Array:
+            return _checks.check_output_shape(value(t), shape, what).astype(t.dtype)
+
+        return fn
+    arr = jnp.asarray(value)
+    if arr.shape != shape:
+        raise ValueError(f"`{name}` must be a function of time or an array of shape {shape}, got shape {arr.shape}.")
+    return lambda t: arr.astype(t.dtype) + jnp.zeros(shape, t.dtype)
+
+
+def _chart_message(name: str, uv: Array) -> str:
+    return (
+        f"`{name}` is singular at uv = {np.asarray(uv)}: S_u x S_v vanishes (a singular point of the "
+        "parameterization, such as the pole of a sphere's latitude-longitude chart), so its normal and "
+        "contact frame are undefined. Reparameterize the surface or move the contact."
+    )
+
+
+def _singular_message(rel: RelativeCurvature, where: str) -> str:
+    lo, hi = (float(x) for x in _sym_eigs(np.asarray(rel.matrix)))
+    fa = [float(x) for x in _sym_eigs(np.asarray(rel.fixed))]
+    fb = [float(x) for x in _sym_eigs(np.asarray(rel.moving))]
+    return (
+        f"the relative curvature S_B - S_A is singular {where} (eigenvalues {lo:.3g} and {hi:.3g}; "
+        f"principal curvatures of A {fa[0]:.3g}, {fa[1]:.3g} and of B {fb[0]:.3g}, {fb[1]:.3g}; "
+        f"rcond = {float(rel.rcond):.3g}), so the angular velocity does not determine the rolling: "
+        "the contact is a line (a cylinder or cone on a plane) or a patch (a ball in a cup of the same "
+        "radius). Prescribe the path on A with rolljax.roll_along instead."
+    )
+
+
+def _first_bad_sample(traj: ForwardTrajectory) -> int | None:
+    """Index of the first non-finite sample of a concrete trajectory, or None."""
+    fields = (traj.uv_fixed, traj.uv_moving, traj.angle[:, None], traj.rotation.reshape(len(traj.time), -1))
+    bad = ~np.all(np.concatenate([np.isfinite(np.asarray(x)) for x in fields], axis=1), axis=1)
+    return int(np.argmax(bad)) if bad.any() else None
+
+
+# ----------------------------------------------------------------------------- public API
+
+
+def _geometry(fixed_surface: Surface, moving_surface: Surface, contact: ContactPoint, fixed_orientation: int,
+              moving_orientation: int) -> tuple[ContactPoint, _Local, _Local]:
+    oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+    c = _as_contact_point(contact, "contact")
+    ga = _local(fixed_surface, c.uv_fixed, oa, "fixed_surface")
+    gb = _local(moving_surface, c.uv_moving, ob, "moving_surface")
+    if _checks.is_concrete(ga.regular, gb.regular):
+        for g, uv, name in ((ga, c.uv_fixed, "fixed_surface"), (gb, c.uv_moving, "moving_surface")):
+            if not bool(g.regular):
+                raise ValueError(_chart_message(name, uv))
+    return c, ga, gb
+
+
+def relative_curvature(fixed_surface: Surface, moving_surface: Surface, contact: ContactPoint, *,
+                       fixed_orientation: int = 1, moving_orientation: int = -1) -> RelativeCurvature:
+    r"""The relative curvature form :math:`S_B - S_A` at a contact, in A's contact frame.
+
+    In the direction of a unit tangent :math:`e_1` it gives the induced normal
+    curvature and geodesic torsion of eq. (11):
+    :math:`\langle (S_B - S_A)e_1, e_1\rangle = k_n^*` and
+    :math:`\langle (S_B - S_A)e_1, e_2\rangle = \tau_g^*`.  :func:`roll_forward`
+    needs it invertible; ``rcond`` measures how far it is from singular and
+    can be checked under ``jit``.
+
+    Args:
+        fixed_surface, moving_surface: ``surface(uv) -> (3,)``.
+        contact: a :class:`ContactPoint`.
+        fixed_orientation, moving_orientation: the normals' signs (see :func:`roll_forward`).
+
+    Returns:
+        :class:`RelativeCurvature`.
+    """
+    c, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
+    return _relative(ga, gb, c.angle)
+
+
+def contact_pose(fixed_surface: Surface, moving_surface: Surface, contact: ContactPoint, *,
+                 fixed_orientation: int = 1, moving_orientation: int = -1) -> tuple[Array, Array]:
+    r"""B's pose at a contact: ``x_A = rotation @ x_B + translation``.
+
+    :math:`R = F_A R_z(\psi) F_B^\top` and :math:`T = S_A(uv_A) - R\,S_B(uv_B)`, with
+    :math:`F` the contact frame (columns :math:`S_u/|S_u|`, :math:`n\times S_u/|S_u|`,
+    :math:`n`).  The contact points and normals coincide, and B's reference
+    direction is A's turned by :math:`\psi` about the normal.
+
+    Returns:
+        ``(rotation (3, 3), translation (3,))``.
+    """
+    c, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
+    return _pose(ga, gb, c.angle)
+
+
+def contact_angle(fixed_surface: Surface, moving_surface: Surface, uv_fixed: Array, uv_moving: Array,
+                  rotation: Array, *, fixed_orientation: int = 1, moving_orientation: int = -1) -> Array:
+    r"""The relative angle :math:`\psi` of a pose: the inverse of :func:`contact_pose` in the angle.
+
+    :math:`\psi = \operatorname{atan2}(\langle R t_1^B, t_2^A\rangle, \langle R t_1^B, t_1^A\rangle)`,
+    in :math:`(-\pi, \pi]`.  Use it to start :func:`roll_forward` from the pose
+    of a :class:`rolljax.Contact` (:func:`rolljax.moving_pose`).  The rotation
+    should map B's normal onto A's (not checked; otherwise this is the angle
+    of the projection).
+
+    Returns:
+        ``()``.
+    """
+    rotation = _checks.check_array_shape(rotation, "rotation", (3, 3))
+    contact = ContactPoint(uv_fixed, uv_moving, jnp.zeros((), rotation.dtype))
+    _, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
+    w = rotation @ gb.frame[:, 0]
+    return jnp.arctan2(dot(w, ga.frame[:, 1]), dot(w, ga.frame[:, 0]))
+
+
+def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: ContactPoint, omega: Omega,
+                 duration: float | Array, steps: int, *, fixed_orientation: int = 1, moving_orientation: int = -1,
+                 omega_coordinates: str = "fixed", substeps: int = 1) -> ForwardTrajectory:
+    r"""Roll B on A, without slip, under a given angular velocity :math:`\omega(t)`.
+
+    Integrates the contact equations for the state ``(uv_fixed, uv_moving, psi)``
+    (derivation in ``docs/forward.md``):
+
+    .. math::
+        v = (S_B - S_A)^{-1}(\omega\times n),\qquad
+        J_A\,\dot{uv}_A = v,\qquad J_B\,\dot{uv}_B = R^\top v,\qquad
+        \dot\psi = \omega_z + \kappa_B - \kappa_A,
+
+    with :math:`S` the shape operators in A's contact frame (eq. 16 solved for
+    the rolling velocity :math:`v = \sigma e_1`), :math:`J = [S_u, S_v]`, and
+    :math:`\kappa` the turning rate of each surface's reference direction
+    :math:`S_u/|S_u|` (its connection).  B's pose is rebuilt from the state at
+    each sample (:func:`contact_pose`), so contact points, normals and frames
+    coincide exactly; only the integration error of the state remains, O(h^4)
+    for RK4 with ``h = duration / (steps * substeps)``.
+
+    Args:
+        fixed_surface: A, ``surface(uv) -> (3,)`` in A's coordinates; any regular
+            parameterization (non-orthogonal charts and planes included).
+        moving_surface: B, ``surface(uv) -> (3,)`` in B's coordinates.
+        contact0: the :class:`ContactPoint` at time 0.
+        omega: B's angular velocity relative to A, a function ``omega(t) -> (3,)``
+            of time or a constant ``(3,)`` array.  Its meaning is set by
+            ``omega_coordinates``.  Parameters enter by closure.
+        duration: total time (may be traced; differentiable).
+        steps: number of output intervals (static int >= 1).
+        fixed_orientation: ``+1`` or ``-1``: A's normal is this sign times
+            ``normalize(S_u x S_v)``; it must point **out of A**.
+        moving_orientation: the same for B; the normal must point **into B**
+            (``-1``, the default, for the outward charts of :mod:`rolljax.surfaces`).
+        omega_coordinates: ``"fixed"`` (default): ``omega(t)`` is a vector in A's
+            coordinates (as returned by :func:`rolljax.angular_velocity`).
+            ``"contact"``: its components ``(omega_1, omega_2, omega_z)`` along
+            A's contact frame at the current contact, ``S_u/|S_u|``,
+            ``n x S_u/|S_u|``, ``n`` (two tangential, one spin).
+        substeps: RK4 steps per output interval (static int >= 1).
+
+    Returns:
+        A :class:`ForwardTrajectory`.  ``jax.vmap`` over ``contact0`` (or over
+        parameters of ``omega``) for a batch.  An eager call compiles its
+        integrator once (a few seconds); to reuse the compilation, ``jax.jit``
+        a function that calls this one.
+
+    Raises:
+        ValueError: on wrong shapes or options.  In eager calls also when a
+            chart is singular at the start, when :math:`S_B - S_A` is singular
+            at the start (``rcond <= 1e-10`` in float64, see
+            :class:`RelativeCurvature`: a cylinder or cone on a plane, a ball in a
+            cup of its own radius), and when the motion becomes non-finite later
+            (the message says why).  Under ``jit``/``vmap``/``grad`` no error can
+            be raised: from the first RK4 stage at a singular relative curvature
+            on, the state is NaN (by a safe ``where``, so the gradients of other
+            batch members stay finite).  ``ForwardTrajectory.rcond`` and
+            :func:`relative_curvature` tell it apart.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces
+        >>> c0 = rolljax.ContactPoint(jnp.zeros(2), jnp.array([jnp.pi / 2, 0.0]), jnp.pi / 2)
+        >>> traj = rolljax.roll_forward(surfaces.plane(), surfaces.sphere(1.0), c0,
+        ...                             jnp.array([0.0, 1.0, 0.0]), duration=1.0, steps=10)
+        >>> [round(float(x), 5) + 0.0 for x in traj.uv_fixed[-1]]  # rolling about +y moves the ball along +x
+        [1.0, 0.0]
+    """
+    oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+    if omega_coordinates not in _OMEGA_COORDINATES:
+        raise ValueError(f"`omega_coordinates` must be one of {_OMEGA_COORDINATES}, got {omega_coordinates!r}.")
+    _check_steps(steps, substeps)
+    c0 = _as_contact_point(contact0)
+    omega_fn = _time_function(omega, "omega", (3,))
+    in_fixed = omega_coordinates == "fixed"
+
+    def evaluate(t: Array, y: Array) -> tuple[_Rates, _Local, _Local]:
+        ga = _local(fixed_surface, y[0:2], oa, "fixed_surface")
+        gb = _local(moving_surface, y[2:4], ob, "moving_surface")
+        w = omega_fn(t)
+        return _forward_rates(ga, gb, y[4], ga.frame.T @ w if in_fixed else w), ga, gb
+
+    def run(y0: Array, duration: Array) -> tuple[ForwardTrajectory, Array, Array]:
+        times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], True), y0, duration,
+                                                steps, substeps)
+        return _trajectory(times, ys, ga, gb, rates), ga.regular, gb.regular
+
+    y0 = jnp.concatenate([c0.uv_fixed, c0.uv_moving, c0.angle[None]])
+    # One jit for the whole motion, so that eager calls do not dispatch op by op.
+    traj, regular_a, regular_b = jax.jit(run)(y0, jnp.asarray(duration, y0.dtype))
+    if _checks.is_concrete(traj, regular_a, regular_b):
+        _raise_if_bad(traj, regular_a, regular_b, fixed_surface, moving_surface, oa, ob, forward=True)
+    return traj
+
+
+def _raise_if_bad(traj: ForwardTrajectory, regular_a: Array, regular_b: Array, fixed_surface: Surface,
+                  moving_surface: Surface, oa: int, ob: int, forward: bool) -> None:
+    """Eager value checks of a concrete trajectory (tier 2 of :mod:`rolljax._checks`)."""
+    regular_a, regular_b = np.asarray(regular_a), np.asarray(regular_b)
+    for regular, uv, name in ((regular_a, traj.uv_fixed, "fixed_surface"), (regular_b, traj.uv_moving, "moving_surface")):
+        if not regular[0]:
+            raise ValueError(_chart_message(name, uv[0]))
+    if forward and not float(traj.rcond[0]) > _checks.epsilon(traj.rcond.dtype):
+        c0 = ContactPoint(traj.uv_fixed[0], traj.uv_moving[0], traj.angle[0])
+        rel = relative_curvature(fixed_surface, moving_surface, c0, fixed_orientation=oa, moving_orientation=ob)
+        raise ValueError(_singular_message(rel, "at the initial contact"))
+    i = _first_bad_sample(traj)
+    if i is None:
+        return
+    where = f"the motion is not finite from sample {i} (t = {float(traj.time[i])!r})"
+    if i == 0:
+        raise ValueError(f"{where}: the initial contact or the input at t = 0 is not finite.")
+    last = f"t = {float(traj.time[i - 1])!r}, uv_fixed = {np.asarray(traj.uv_fixed[i - 1])}, " \
+           f"uv_moving = {np.asarray(traj.uv_moving[i - 1])}"
+    if forward:
+        raise ValueError(
+            f"{where}; at the last finite sample ({last}) the relative curvature has rcond = "
+            f"{float(traj.rcond[i - 1]):.3g}. Between the two the motion reached a singular relative curvature "
+            "(where the contact becomes a line or a patch), a singular point of a chart (such as a sphere's "
+            "pole), or omega(t) is not finite. Check the motion, or use more steps to locate it."
+        )
+    raise ValueError(
+        f"{where}; the last finite sample is {last}. Between the two the motion reached a singular point of "
+        "a chart (such as a sphere's pole), or fixed_path(t) or spin(t) is not finite."
+    )
+
+
+def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
+               uv_moving0: Array, angle0: Array, duration: float | Array, steps: int, *, spin: Spin = 0.0,
+               fixed_orientation: int = 1, moving_orientation: int = -1, substeps: int = 1) -> ForwardTrajectory:
+    r"""Roll B along a given path on A with a prescribed spin; B's partner path follows.
+
+    The contact moves on A along ``fixed_path(t)`` (``t`` is time).  No slip
+    makes B's contact move with :math:`R^\top v`, and the spin
+    :math:`\omega_z(t)` = ``spin`` fixes how the two paths turn relative to each
+    other, :math:`\dot\psi = \omega_z + \kappa_B - \kappa_A`.  The default
+    ``spin=0`` is pure rolling: B's partner path is the curve with the same
+    geodesic curvature as A's, :math:`k_g' = k_g` (eq. 17, Corollary 1).  The
+    tangential part of omega follows from eq. (16),
+    :math:`\omega_t = n\times\big((S_B - S_A)v\big)`, so, unlike
+    :func:`roll_forward`, nothing is inverted and a singular relative curvature
+    (a cylinder on a plane) is allowed.  Same integrator and state as
+    :func:`roll_forward`, with ``uv_fixed`` taken from the path instead of
+    integrated.
+
+    Args:
+        fixed_surface: A, ``surface(uv) -> (3,)``, normal out of A (``fixed_orientation``).
+        fixed_path: ``path(t) -> (2,)``, the contact's parameters on A at time ``t``
+            (see :mod:`rolljax.paths`); the motion starts at ``fixed_path(0)``.
+            Its speed is the rolling speed; reparameterize it to change the speed.
+        moving_surface: B, ``surface(uv) -> (3,)``, normal into B (``moving_orientation``).
+        uv_moving0: ``(2,)``, B's contact parameters at time 0.
+        angle0: ``()``, the relative angle at time 0 (see :class:`ContactPoint`).
+        duration: total time (may be traced; differentiable).
+        steps: number of output intervals (static int >= 1).
+        spin: :math:`\omega_z`, the spin rate about the common normal: a number or
+            a function ``spin(t) -> ()``.
+        fixed_orientation, moving_orientation: as in :func:`roll_forward`.
+        substeps: RK4 steps per output interval (static int >= 1).
+
+    Returns:
+        A :class:`ForwardTrajectory`: ``uv_moving`` is B's partner path (its rates
+        ``uv_moving_rate`` give a cubic Hermite interpolant), ``uv_fixed`` the given
+        path sampled, ``omega`` the angular velocity the motion needs.
+
+    Raises:
+        ValueError: on wrong shapes; in eager calls also at a singular chart or
+            when the motion becomes non-finite.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces, paths
+        >>> traj = rolljax.roll_along(surfaces.plane(), paths.line([0.0, 0.0], [1.0, 0.0]), surfaces.sphere(1.0),
+        ...                           jnp.array([jnp.pi / 2, 0.0]), jnp.pi / 2, duration=1.0, steps=10)
+        >>> [round(float(x), 5) + 0.0 for x in traj.omega[-1]]  # pure rolling along +x: omega = +y / r
+        [0.0, 1.0, 0.0]
+    """
+    oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+    _checks.check_callable(fixed_path, "fixed_path")
+    _check_steps(steps, substeps)
+    uv_b0 = _checks.check_array_shape(uv_moving0, "uv_moving0", (2,))
+    angle0 = _checks.as_float_scalar(angle0, "angle0")
+    dtype = jnp.result_type(uv_b0, angle0)
+    spin_fn = _time_function(spin, "spin", ())
+
+    def path(t: Array) -> Array:
+        return _checks.check_output_shape(fixed_path(t), (2,), "fixed_path(t)").astype(t.dtype)
+
+    def evaluate(t: Array, y: Array) -> tuple[_Rates, _Local, _Local]:
+        uv_a, d_uv_a = jax.jvp(path, (t,), (jnp.ones_like(t),))
+        ga = _local(fixed_surface, uv_a, oa, "fixed_surface")
+        gb = _local(moving_surface, y[0:2], ob, "moving_surface")
+        return _along_rates(ga, gb, y[2], d_uv_a, spin_fn(t)), ga, gb
+
+    def run(y0: Array, duration: Array) -> tuple[ForwardTrajectory, Array, Array]:
+        times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,
+                                                steps, substeps)
+        full = jnp.concatenate([jax.vmap(path)(times), ys], axis=1)
+        return _trajectory(times, full, ga, gb, rates), ga.regular, gb.regular
+
+    y0 = jnp.concatenate([uv_b0.astype(dtype), angle0.astype(dtype)[None]])
+    traj, regular_a, regular_b = jax.jit(run)(y0, jnp.asarray(duration, dtype))
+    if _checks.is_concrete(traj, regular_a, regular_b):
+        _raise_if_bad(traj, regular_a, regular_b, fixed_surface, moving_surface, oa, ob, forward=False)
+    return traj
