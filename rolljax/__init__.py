@@ -41,7 +41,9 @@ from ._frame import darboux_frame as darboux_frame
 from ._frame import invariants as invariants
 from ._frame import surface_curvatures as surface_curvatures
 from ._motion import Trajectory as Trajectory
+from ._motion import RollingErrors as RollingErrors
 from ._motion import roll as roll
+from ._motion import rolling_errors as rolling_errors
 
 try:
     __version__ = version("rolljax")

@@ -170,3 +170,102 @@ def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array,
                 "normal, or sigma(t) is not finite."
             )
     return traj
+
+
+class RollingErrors(NamedTuple):
+    """How far an integrated rigid motion of B departs from rolling without slip.
+
+    Each field has shape ``(steps + 1,)``:
+
+    Attributes:
+        time: sample times.
+        frame: ``max |R F_B - F_A|`` (entrywise), the frames' disagreement.
+        gap: ``|R M_B + T - M_A|``, the distance between the material contact
+            point of B and the contact point on A.
+        slip: ``|sigma| |e1_A - R e1_B|``, the sliding speed of B at the contact
+            when B is held on the contact point.
+        rotation, translation: ``(steps + 1, 3, 3)`` and ``(steps + 1, 3)``, the
+            integrated pose of B.
+    """
+
+    time: Array
+    frame: Array
+    gap: Array
+    slip: Array
+    rotation: Array
+    translation: Array
+
+
+def rolling_errors(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array, steps: int,
+                   omega: Callable[[Array, Array], Array] | None = None, substeps: int = 4) -> RollingErrors:
+    r"""Integrate B as a rigid body driven by ``omega`` and measure slip and frame errors.
+
+    Starting from the pose :func:`rolljax.moving_pose` at ``state0``, integrates
+    (RK4, like :func:`roll`) the contact state together with B's pose:
+
+    .. math:: \dot R = [\omega]_\times R,\qquad \dot T = \omega \times (T - M_A),
+
+    the second being the velocity of B's origin when B turns about the contact
+    point (eq. 14).  For the true angular velocity (16) the errors stay at the
+    integrator's accuracy; a wrong formula (such as the paper's printed (20))
+    shows up as growing frame error and slip.
+
+    Args:
+        contact, state0, sigma, duration, steps, substeps: as for :func:`roll`.
+        omega: ``omega(state, sigma) -> (3,)`` in A's coordinates; default
+            :func:`rolljax.angular_velocity` (eq. 16).
+
+    Returns:
+        :class:`RollingErrors`.
+    """
+    _check_contact(contact)
+    state0 = _checks.as_state(state0, "state0")
+    sigma_fn = sigma_function(sigma)
+    if omega is None:
+        omega = lambda s, g: kinematics_unchecked(contact, s, g).omega  # noqa: E731
+    _checks.check_callable(omega, "omega")
+    return _rolling_errors(contact, omega, sigma_fn, state0, duration, int(steps), int(substeps))
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 5, 6))
+def _rolling_errors(contact, omega, sigma_fn, state0, duration, steps, substeps):
+    dtype = state0.dtype
+    h = jnp.asarray(duration, dtype) / (steps * substeps)
+    kin0 = kinematics_unchecked(contact, state0, sigma_fn(jnp.zeros((), dtype)))
+
+    def f(t, y):
+        s, R, T = y
+        g = sigma_fn(t)
+        w = omega(s, g)
+        pa = kinematics_unchecked(contact, s, g).frame_fixed.point
+        W = jnp.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]], dtype)
+        return state_rates(contact, sigma_fn, t, s), W @ R, jnp.cross(w, T - pa)
+
+    def rk4(t, y):
+        add = lambda y, k, c: jax.tree.map(lambda a, b: a + c * b, y, k)  # noqa: E731
+        k1 = f(t, y)
+        k2 = f(t + 0.5 * h, add(y, k1, 0.5 * h))
+        k3 = f(t + 0.5 * h, add(y, k2, 0.5 * h))
+        k4 = f(t + h, add(y, k3, h))
+        return jax.tree.map(lambda a, b1, b2, b3, b4: a + (h / 6) * (b1 + 2 * b2 + 2 * b3 + b4), y, k1, k2, k3, k4)
+
+    def step(y, i):
+        t0 = i * substeps * h
+        y = jax.lax.fori_loop(0, substeps, lambda j, yy: rk4(t0 + j * h, yy), y)
+        return y, y
+
+    y0 = (state0, kin0.rotation, kin0.translation)
+    _, ys = jax.lax.scan(step, y0, jnp.arange(steps, dtype=dtype))
+    ys = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
+    times = jnp.arange(steps + 1, dtype=dtype) * (substeps * h)
+
+    def errors(t, s, R, T):
+        kin = kinematics_unchecked(contact, s, sigma_fn(t))
+        FA, FB = kin.frame_fixed.matrix(), kin.frame_moving.matrix()
+        frame = jnp.max(jnp.abs(R @ FB - FA))
+        gap = norm(R @ kin.frame_moving.point + T - kin.frame_fixed.point)
+        slip = jnp.abs(sigma_fn(t)) * norm(kin.frame_fixed.e1 - R @ kin.frame_moving.e1)
+        return frame, gap, slip
+
+    frame, gap, slip = jax.vmap(errors)(times, *ys)
+    return RollingErrors(times, frame, gap, slip, ys[1], ys[2])

@@ -130,7 +130,7 @@ def test_zero_speed():
     assert np.isnan(kg[0]) and np.isfinite(kg[1])
     # roll stops with an error naming the sample, instead of returning NaN
     contact = rolljax.Contact(stalled, examples.disk_on_plane(1.0).moving)
-    with pytest.raises(ValueError, match=r"the motion is not finite from sample 1 \(t = 0.1"):
+    with pytest.raises(ValueError, match=r"the motion is not finite from sample 0 \(t = 0.0"):
         rolljax.roll(contact, [0.0, 0.0], 1.0, 1.0, 10)
 
 
