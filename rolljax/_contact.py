@@ -28,7 +28,8 @@ import jax.numpy as jnp
 
 from . import _checks
 from ._curve import Curve
-from ._frame import Frame, Invariants, check_frame_values, frame_and_invariants
+from ._frame import Frame, Invariants, check_frame_values, frame_components
+from ._vector import stack
 
 Array = jax.Array
 
@@ -104,16 +105,32 @@ def _as_sigma(sigma: Array) -> Array:
 
 
 def kinematics_unchecked(contact: Contact, state: Array, sigma: Array) -> Kinematics:
-    """:func:`kinematics` without argument or value checks: the batched kernel."""
-    fa, ia = frame_and_invariants(contact.fixed, state[0])
-    fb, ib = frame_and_invariants(contact.moving, state[1])
-    induced = InducedInvariants(ib.kg - ia.kg, ib.kn - ia.kn, ib.tau_g - ia.tau_g)  # eq. (11)
-    omega_frame = sigma * jnp.stack([-induced.tau_g, induced.kn, -induced.kg])  # eq. (15)
-    omega = omega_frame[0] * fa.e1 + omega_frame[1] * fa.e2 + omega_frame[2] * fa.e3  # eq. (16)
-    rotation = fa.matrix() @ fb.matrix().T
-    translation = fa.point - rotation @ fb.point
-    rates = jnp.stack([sigma / ia.speed, sigma / ib.speed])
-    return Kinematics(fa, fb, ia, ib, induced, omega, omega_frame, rotation, translation, rates)
+    """:func:`kinematics` without argument or value checks: the batched kernel.
+
+    Vectors stay as component tuples until the outputs are stacked, so that under
+    ``vmap`` the whole computation compiles to a few loop fusions (see ``_vector``).
+    """
+    pa, a1, a2, a3, ia = frame_components(contact.fixed, state[0])
+    pb, b1, b2, b3, ib = frame_components(contact.moving, state[1])
+    induced = InducedInvariants(ib[1] - ia[1], ib[2] - ia[2], ib[3] - ia[3])  # eq. (11)
+    wx, wy, wz = -sigma * induced.tau_g, sigma * induced.kn, -sigma * induced.kg  # eq. (15)
+    omega = tuple(wx * a1[i] + wy * a2[i] + wz * a3[i] for i in range(3))  # eq. (16)
+    # R = F_A F_B^T, i.e. R_ij = sum_k (e_k^A)_i (e_k^B)_j ;  T = M_A - R M_B
+    rotation = [[a1[i] * b1[j] + a2[i] * b2[j] + a3[i] * b3[j] for j in range(3)] for i in range(3)]
+    translation = tuple(pa[i] - (rotation[i][0] * pb[0] + rotation[i][1] * pb[1] + rotation[i][2] * pb[2]) for i in range(3))
+    rates = jnp.stack([sigma / ia[0], sigma / ib[0]], axis=-1)
+    return Kinematics(
+        Frame(stack(pa), stack(a1), stack(a2), stack(a3)),
+        Frame(stack(pb), stack(b1), stack(b2), stack(b3)),
+        Invariants(*ia),
+        Invariants(*ib),
+        induced,
+        stack(omega),
+        jnp.stack([wx, wy, wz], axis=-1),
+        jnp.stack([stack(row) for row in rotation], axis=-2),
+        stack(translation),
+        rates,
+    )
 
 
 _kinematics_jit = jax.jit(kinematics_unchecked, static_argnums=0)  # see _frame._frame_and_invariants_jit

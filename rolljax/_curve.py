@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 
 from . import _checks
-from ._vector import cross, norm, unit
+from ._vector import ccross, cdot, components, cunit, norm, stack, unit
 
 Array = jax.Array
 
@@ -81,12 +81,17 @@ def surface_normal(surface: Callable, uv: Array, orientation: int = 1) -> Array:
     latitude-longitude chart, or parallel partials.
     """
     uv = _checks.check_array_shape(uv, "uv", (2,))
-    jac = jax.jacfwd(lambda x: _surface_point(surface, x))(uv)
-    su, sv = jac[:, 0], jac[:, 1]
-    n = cross(su, sv)
-    eps = _checks.machine_eps(n.dtype)
-    degenerate = norm(n) <= eps * norm(su) * norm(sv)
-    return orientation * unit(n, degenerate)
+
+    def point(x: Array) -> Array:
+        return _surface_point(surface, x)
+
+    # Two JVPs rather than jacfwd: same work, and the partials stay as components.
+    su = components(jax.jvp(point, (uv,), (jnp.array([1.0, 0.0], uv.dtype),))[1])
+    sv = components(jax.jvp(point, (uv,), (jnp.array([0.0, 1.0], uv.dtype),))[1])
+    n = ccross(su, sv)
+    eps = _checks.machine_eps(uv.dtype)
+    unit_n, _ = cunit(n, (eps * eps) * cdot(su, su) * cdot(sv, sv))
+    return orientation * stack(unit_n)
 
 
 def curve_on_surface(surface: Callable[[Array], Array], path: Callable[[Array], Array], orientation: int = 1) -> Curve:

@@ -30,7 +30,7 @@ import numpy as np
 
 from . import _checks
 from ._curve import Curve, surface_normal
-from ._vector import cross, dot, norm, unit
+from ._vector import Vec, ccross, cdot, components, cross, cunit, dot, norm, stack, unit
 
 Array = jax.Array
 
@@ -69,20 +69,42 @@ class Invariants(NamedTuple):
     tau_g: Array
 
 
-def _frame_at(curve: Curve, t: Array) -> tuple[Array, Array, Array, Array, Array]:
-    """Point, e1, e2, e3 and the speed at ``t`` (one forward-mode pass)."""
+def _unit_normal(curve: Curve, t: Array) -> Vec:
+    n = _checks.check_output_shape(curve.normal(t), (3,), "normal")
+    eps = _checks.machine_eps(n.dtype)
+    e3, _ = cunit(components(n), eps * eps)
+    return e3
+
+
+def frame_components(curve: Curve, t: Array) -> tuple[Vec, Vec, Vec, Vec, tuple[Array, Array, Array, Array]]:
+    """The kernel: ``(point, e1, e2, e3, (speed, kg, kn, tau_g))`` with vectors as component tuples.
+
+    Derivatives by forward mode only: ``p'`` and ``p''`` from a nested ``jax.jvp`` of
+    ``point``, ``e3'`` from a ``jax.jvp`` of the normalized normal.  Then, since
+    ``e1 = p'/|p'|`` is orthogonal to ``e2`` and ``e3``, ``de1/dt . e_i = p'' . e_i / |p'|``
+    for ``i = 2, 3``, and ``tau_g = (de2/ds) . e3 = -e2 . de3/ds`` (as ``e2 . e3 = 0``):
+
+        kg = p'' . e2 / |p'|^2,   kn = p'' . e3 / |p'|^2,   tau_g = -e2 . e3' / |p'|.
+    """
+    one = jnp.ones_like(t)
 
     def point(s: Array) -> Array:
         return _checks.check_output_shape(curve.point(s), (3,), "point")
 
-    p, dp = jax.jvp(point, (t,), (jnp.ones_like(t),))
-    n = _checks.check_output_shape(curve.normal(t), (3,), "normal").astype(p.dtype)
-    speed = norm(dp)
-    eps = _checks.machine_eps(p.dtype)
-    e1 = unit(dp, speed <= eps * (1.0 + norm(p)))
-    e3 = unit(n, norm(n) <= eps)
-    e2 = cross(e3, e1)
-    return p, e1, e2, e3, speed
+    def point_and_velocity(s: Array) -> tuple[Vec, Vec]:
+        p, dp = jax.jvp(point, (s,), (one,))
+        return components(p), components(dp)
+
+    (p, dp), (_, ddp) = jax.jvp(point_and_velocity, (t,), (one,))
+    e3, de3 = jax.jvp(lambda s: _unit_normal(curve, s), (t,), (one,))
+    eps = _checks.machine_eps(t.dtype)
+    e1, speed_sq = cunit(dp, eps * eps * (1.0 + cdot(p, p)))
+    speed = jnp.sqrt(speed_sq)
+    e2 = ccross(e3, e1)
+    kg = cdot(ddp, e2) / speed_sq
+    kn = cdot(ddp, e3) / speed_sq
+    tau_g = -cdot(e2, de3) / speed
+    return p, e1, e2, e3, (speed, kg, kn, tau_g)
 
 
 def frame_and_invariants(curve: Curve, t: Array) -> tuple[Frame, Invariants]:
@@ -91,13 +113,8 @@ def frame_and_invariants(curve: Curve, t: Array) -> tuple[Frame, Invariants]:
     This is the kernel behind :func:`darboux_frame` and :func:`invariants`; it
     does not validate values, so it is what batched code should call.
     """
-    (p, e1, e2, e3, speed), (_, de1, de2, _, _) = jax.jvp(
-        lambda s: _frame_at(curve, s), (t,), (jnp.ones_like(t),)
-    )
-    kg = dot(de1, e2) / speed
-    kn = dot(de1, e3) / speed
-    tau_g = dot(de2, e3) / speed
-    return Frame(p, e1, e2, e3), Invariants(speed, kg, kn, tau_g)
+    p, e1, e2, e3, inv = frame_components(curve, t)
+    return Frame(stack(p), stack(e1), stack(e2), stack(e3)), Invariants(*inv)
 
 
 # Public entry points call the kernel through jit (the curve is static, hashed by the

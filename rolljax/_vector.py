@@ -11,8 +11,13 @@ import jax.numpy as jnp
 
 
 def dot(a: jax.Array, b: jax.Array) -> jax.Array:
-    """Dot product over the last axis."""
-    return jnp.sum(a * b, axis=-1)
+    """Dot product of 3-vectors (last axis), by components.
+
+    Written out instead of ``jnp.sum(a * b, -1)``: under ``vmap`` a reduction over a
+    length-3 axis is a separate ``reduce`` that XLA's CPU backend does not fuse with
+    the elementwise work around it, while component slices of a stacked vector fold away.
+    """
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
 def cross(a: jax.Array, b: jax.Array) -> jax.Array:
@@ -43,3 +48,44 @@ def skew(w: jax.Array) -> jax.Array:
     return jnp.stack(
         [jnp.stack([z, -wz, wy], -1), jnp.stack([wz, z, -wx], -1), jnp.stack([-wy, wx, z], -1)], -2
     )
+
+
+# --- 3-vectors as tuples of components --------------------------------------------
+# The hot kernels (frame, invariants, omega) keep every 3-vector as a tuple of three
+# arrays of the batch's shape and stack only their outputs.  Under ``vmap`` this
+# compiles to a handful of loop fusions: for `angular_velocity` on the paper's
+# example B, 7 fusions instead of 51 with (3,)-array code, and about 3x faster
+# (benchmarks/README.md).  The user's own functions still return (3,) arrays; their
+# component slices fold into the stack that built them.
+
+Vec = tuple
+
+
+def components(v: jax.Array) -> Vec:
+    """``(v[..., 0], v[..., 1], v[..., 2])``."""
+    return v[..., 0], v[..., 1], v[..., 2]
+
+
+def stack(c: Vec) -> jax.Array:
+    """Inverse of :func:`components`: a ``(..., 3)`` array."""
+    return jnp.stack(c, axis=-1)
+
+
+def cdot(a: Vec, b: Vec) -> jax.Array:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def ccross(a: Vec, b: Vec) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def cscale(a: Vec, s: jax.Array) -> Vec:
+    return (a[0] * s, a[1] * s, a[2] * s)
+
+
+def cunit(a: Vec, degenerate_below: jax.Array) -> tuple[Vec, jax.Array]:
+    """``(a / |a|, |a|^2)``; NaN where ``|a|^2 <= degenerate_below`` (safe where, no NaN gradient)."""
+    sq = cdot(a, a)
+    bad = sq <= degenerate_below
+    inv = jnp.where(bad, jnp.nan, 1.0 / jnp.sqrt(jnp.where(bad, 1.0, sq)))
+    return cscale(a, inv), sq
