@@ -46,9 +46,10 @@ which along the contact curves is eq. (15)'s :math:`\omega_z = -\sigma k_g^*`.
 :func:`roll_forward` integrates ``(uv_fixed, uv_moving, psi)`` for a given
 :math:`\omega(t)`; :func:`roll_along` instead prescribes the path on A and the
 spin (default 0, pure rolling: eq. 17, :math:`k_g = k_g'`) and returns B's
-partner path, which needs no inversion of :math:`S_B - S_A`.  Both use
-fixed-step RK4 in ``lax.scan`` (the integrator of :func:`rolljax.roll`): they
-jit, vmap and differentiate in forward and reverse mode.
+partner path, which needs no inversion of :math:`S_B - S_A`.  Both share one
+right-hand side and one integrator (classical RK4 with fixed steps in
+``lax.scan``, as :func:`rolljax.roll`) and return a :class:`ForwardTrajectory`;
+they jit, vmap and differentiate in forward and reverse mode.
 """
 
 from __future__ import annotations
@@ -219,10 +220,17 @@ def _pose(ga: _Local, gb: _Local, angle: Array) -> tuple[Array, Array]:
     return rotation, ga.point - rotation @ gb.point
 
 
+def _dot2(a: Array, b: Array) -> Array:
+    """Dot product of 2-vectors (``rolljax._vector.dot`` is for 3-vectors only)."""
+    return a[0] * b[0] + a[1] * b[1]
+
+
 def _sym_eigs(m: Array) -> tuple[Array, Array]:
     """Eigenvalues (mean - d, mean + d) of a symmetric 2x2 matrix, with a safe square root."""
     mean = 0.5 * (m[0, 0] + m[1, 1])
-    d = norm(jnp.stack([0.5 * (m[0, 0] - m[1, 1]), 0.5 * (m[0, 1] + m[1, 0])]))
+    sq = (0.5 * (m[0, 0] - m[1, 1])) ** 2 + (0.5 * (m[0, 1] + m[1, 0])) ** 2
+    zero = sq == 0
+    d = jnp.where(zero, 0.0, jnp.sqrt(jnp.where(zero, 1.0, sq)))
     return mean - d, mean + d
 
 
@@ -260,7 +268,7 @@ def _transport(ga: _Local, gb: _Local, angle: Array, v: Array, d_uv_fixed: Array
     ``Rz(psi)^T v``.  Spin: ``psi' = omega_z + kappa_B - kappa_A``.
     """
     d_uv_moving = gb.coords @ (_rot2(angle).T @ v)
-    d_angle = spin + dot(gb.connection, d_uv_moving) - dot(ga.connection, d_uv_fixed)
+    d_angle = spin + _dot2(gb.connection, d_uv_moving) - _dot2(ga.connection, d_uv_fixed)
     return d_uv_moving, d_angle
 
 
@@ -311,8 +319,13 @@ def _integrate(evaluate: Callable, rhs: Callable, y0: Array, duration: Array, st
     four stages run in a ``fori_loop`` (one copy of ``evaluate``), the samples
     are the first stages, kept with a ``where``, and a last scan iteration with
     step 0 samples the end point.  Measured on the Viviani pair, 100 steps, 2
-    busy CPU cores: compile 5.4 s -> about 2 s, run 2.5 ms -> 1.3 ms.
+    CPU cores: compile 1.8 s -> 0.9 s (2.9 s -> 1.9 s on busy cores), run
+    2.4 ms -> 1.7 ms.  ``evaluate`` is rematerialised (``jax.checkpoint``) in
+    reverse mode instead of saving its residuals: for ``jax.grad`` through 40
+    steps of a ball on a torus, trace 7-9 s -> 2.4 s and compile 19-25 s -> 7 s
+    (busy cores), at the cost of one more forward pass.
     """
+    evaluate = jax.checkpoint(evaluate)  # reverse mode: see the docstring
     h = duration / (steps * substeps)
     node = jnp.array([0.0, 0.5, 0.5, 1.0], y0.dtype)
     weight = jnp.array([1.0, 2.0, 2.0, 1.0], y0.dtype) / 6.0
@@ -596,38 +609,35 @@ def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: Cont
         w = omega_fn(t)
         return _forward_rates(ga, gb, y[4], ga.frame.T @ w if in_fixed else w), ga, gb
 
-    def run(y0: Array, duration: Array) -> tuple[ForwardTrajectory, Array, Array]:
+    def run(y0: Array, duration: Array) -> ForwardTrajectory:
         times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], True), y0, duration,
                                                 steps, substeps)
-        return _trajectory(times, ys, ga, gb, rates), ga.regular, gb.regular
+        return _trajectory(times, ys, ga, gb, rates)
 
+    if _checks.is_concrete(c0):  # fail fast, before compiling the integrator
+        _, ga0, gb0 = _geometry(fixed_surface, moving_surface, c0, oa, ob)
+        rel0 = _relative(ga0, gb0, c0.angle)
+        if _checks.is_concrete(rel0) and bool(_is_singular(rel0)):
+            raise ValueError(_singular_message(rel0, "at the initial contact"))
     y0 = jnp.concatenate([c0.uv_fixed, c0.uv_moving, c0.angle[None]])
     # One jit for the whole motion, so that eager calls do not dispatch op by op.
-    traj, regular_a, regular_b = jax.jit(run)(y0, jnp.asarray(duration, y0.dtype))
-    if _checks.is_concrete(traj, regular_a, regular_b):
-        _raise_if_bad(traj, regular_a, regular_b, fixed_surface, moving_surface, oa, ob, forward=True)
+    traj = jax.jit(run)(y0, jnp.asarray(duration, y0.dtype))
+    _raise_if_not_finite(traj, forward=True)
     return traj
 
 
-def _raise_if_bad(traj: ForwardTrajectory, regular_a: Array, regular_b: Array, fixed_surface: Surface,
-                  moving_surface: Surface, oa: int, ob: int, forward: bool) -> None:
-    """Eager value checks of a concrete trajectory (tier 2 of :mod:`rolljax._checks`)."""
-    regular_a, regular_b = np.asarray(regular_a), np.asarray(regular_b)
-    for regular, uv, name in ((regular_a, traj.uv_fixed, "fixed_surface"), (regular_b, traj.uv_moving, "moving_surface")):
-        if not regular[0]:
-            raise ValueError(_chart_message(name, uv[0]))
-    if forward and not float(traj.rcond[0]) > _checks.epsilon(traj.rcond.dtype):
-        c0 = ContactPoint(traj.uv_fixed[0], traj.uv_moving[0], traj.angle[0])
-        rel = relative_curvature(fixed_surface, moving_surface, c0, fixed_orientation=oa, moving_orientation=ob)
-        raise ValueError(_singular_message(rel, "at the initial contact"))
+def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool) -> None:
+    """Eager value check of a concrete trajectory (tier 2 of :mod:`rolljax._checks`); no-op under tracing."""
+    if not _checks.is_concrete(traj):
+        return
     i = _first_bad_sample(traj)
     if i is None:
         return
     where = f"the motion is not finite from sample {i} (t = {float(traj.time[i])!r})"
     if i == 0:
         raise ValueError(f"{where}: the initial contact or the input at t = 0 is not finite.")
-    last = f"t = {float(traj.time[i - 1])!r}, uv_fixed = {np.asarray(traj.uv_fixed[i - 1])}, " \
-           f"uv_moving = {np.asarray(traj.uv_moving[i - 1])}"
+    last = (f"t = {float(traj.time[i - 1])!r}, uv_fixed = {np.asarray(traj.uv_fixed[i - 1])}, "
+            f"uv_moving = {np.asarray(traj.uv_moving[i - 1])}")
     if forward:
         raise ValueError(
             f"{where}; at the last finite sample ({last}) the relative curvature has rcond = "
@@ -708,14 +718,15 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
         gb = _local(moving_surface, y[0:2], ob, "moving_surface")
         return _along_rates(ga, gb, y[2], d_uv_a, spin_fn(t)), ga, gb
 
-    def run(y0: Array, duration: Array) -> tuple[ForwardTrajectory, Array, Array]:
+    def run(y0: Array, duration: Array) -> ForwardTrajectory:
         times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,
                                                 steps, substeps)
         full = jnp.concatenate([jax.vmap(path)(times), ys], axis=1)
-        return _trajectory(times, full, ga, gb, rates), ga.regular, gb.regular
+        return _trajectory(times, full, ga, gb, rates)
 
     y0 = jnp.concatenate([uv_b0.astype(dtype), angle0.astype(dtype)[None]])
-    traj, regular_a, regular_b = jax.jit(run)(y0, jnp.asarray(duration, dtype))
-    if _checks.is_concrete(traj, regular_a, regular_b):
-        _raise_if_bad(traj, regular_a, regular_b, fixed_surface, moving_surface, oa, ob, forward=False)
+    if _checks.is_concrete(y0):  # fail fast on a singular chart, before compiling the integrator
+        _geometry(fixed_surface, moving_surface, ContactPoint(path(y0[0] * 0.0), y0[:2], y0[2]), oa, ob)
+    traj = jax.jit(run)(y0, jnp.asarray(duration, dtype))
+    _raise_if_not_finite(traj, forward=False)
     return traj

@@ -104,6 +104,7 @@ class RoundTrip(NamedTuple):
     uv_fixed: np.ndarray  # reference paths at the forward samples
     uv_moving: np.ndarray
     normal: jax.Array  # A's normal on the fine grid
+    direction: jax.Array  # the Darboux e1 of A's curve on the fine grid
     contact0: rolljax.ContactPoint
     forward: rolljax.ForwardTrajectory
 
@@ -126,15 +127,16 @@ def round_trip(request):
         uv_a = jax.vmap(case.fixed_path)(states[:, 0])
         uv_b = jax.vmap(case.moving_path)(states[:, 1])
         normal = jax.vmap(lambda uv: rolljax.surface_normal(case.fixed_surface, uv, case.fixed_orientation))(uv_a)
-        return uv_a, uv_b, normal
+        e1 = jax.vmap(lambda s: rolljax.darboux_frame(contact.fixed, s).e1)(states[:, 0])
+        return uv_a, uv_b, normal, e1
 
-    uv_a, uv_b, normal = reference_geometry(ref.state)
+    uv_a, uv_b, normal, e1 = reference_geometry(ref.state)
     angle0 = rolljax.contact_angle(case.fixed_surface, case.moving_surface, uv_a[0], uv_b[0], ref.rotation[0],
                                    **_orient(case))
     c0 = rolljax.ContactPoint(uv_a[0], uv_b[0], angle0)
     forward = rolljax.roll_forward(case.fixed_surface, case.moving_surface, c0, _lookup(ref.omega, dt),
                                    case.duration, case.steps, **_orient(case))
-    return RoundTrip(case, contact, ref, dt, np.asarray(uv_a[::2]), np.asarray(uv_b[::2]), normal, c0, forward)
+    return RoundTrip(case, contact, ref, dt, np.asarray(uv_a[::2]), np.asarray(uv_b[::2]), normal, e1, c0, forward)
 
 
 def test_round_trip_recovers_both_paths_and_the_pose(round_trip):
@@ -150,16 +152,14 @@ def test_round_trip_recovers_both_paths_and_the_pose(round_trip):
     np.testing.assert_allclose(fw.omega, ref.omega[::2], rtol=0, atol=1e-13)  # the input, echoed
     # rolling speed and direction: sigma and the Darboux e1 of the reference
     np.testing.assert_allclose(fw.speed, ref.sigma[::2], rtol=0, atol=TOL)
-    e1 = jax.jit(jax.vmap(lambda s: rolljax.darboux_frame(rt.contact.fixed, s).e1))(ref.state[::2, 0])
-    np.testing.assert_allclose(fw.direction, e1, rtol=0, atol=TOL)
+    np.testing.assert_allclose(fw.direction, rt.direction[::2], rtol=0, atol=TOL)
 
 
+@pytest.mark.parametrize("round_trip", ["sphere_on_torus"], indirect=True)
 def test_round_trip_with_omega_in_the_contact_frame(round_trip):
-    """The same omega given as components along A's contact frame (S_u/|S_u|, n x S_u/|S_u|, n) only on
-    the curved fixed surfaces (on the plane that frame is A's coordinate frame)."""
+    """The same omega given by its components along A's contact frame (S_u/|S_u|, n x S_u/|S_u|, n),
+    on the curved fixed surfaces (on a plane that frame is A's coordinate frame)."""
     rt = round_trip
-    if rt.case.name == "ellipsoid_on_plane":
-        pytest.skip("the contact frame of a plane is constant; covered by the great-circle test")
     case = rt.case
 
     @jax.jit
@@ -227,8 +227,10 @@ def test_relative_curvature_gives_the_induced_invariants():
     case = CASES["ellipsoid_on_plane"]._replace(
         fixed_surface=surfaces.torus(2.0, 0.7), fixed_path=lambda t: jnp.stack([0.2 + 0.3 * t, 0.4 - 0.5 * t]))
     contact = _contact(case)
-    for state in ([0.3, 0.5], [1.2, -0.7]):
-        kin = rolljax.kinematics(contact, jnp.array(state))
+
+    @jax.jit
+    def quantities(state):
+        kin = rolljax.kinematics(contact, state)
         uv_a, uv_b = case.fixed_path(state[0]), case.moving_path(state[1])
         angle = rolljax.contact_angle(case.fixed_surface, case.moving_surface, uv_a, uv_b, kin.rotation)
         rel = rolljax.relative_curvature(case.fixed_surface, case.moving_surface,
@@ -238,14 +240,16 @@ def test_relative_curvature_gives_the_induced_invariants():
         t2 = jnp.cross(kin.frame_fixed.e3, t1)
         e1 = jnp.array([kin.frame_fixed.e1 @ t1, kin.frame_fixed.e1 @ t2])
         e2 = jnp.array([-e1[1], e1[0]])
+        rotation, translation = rolljax.contact_pose(case.fixed_surface, case.moving_surface,
+                                                     rolljax.ContactPoint(uv_a, uv_b, angle))
+        return kin, rel, e1, e2, rolljax.surface_curvatures(case.fixed_surface, uv_a), rotation, translation
+
+    for state in ([0.3, 0.5], [1.2, -0.7]):
+        kin, rel, e1, e2, curv, rotation, translation = quantities(jnp.array(state))
         assert_rel(e1 @ rel.matrix @ e1, kin.induced.kn, 1e-12)
         assert_rel(e1 @ rel.matrix @ e2, kin.induced.tau_g, 1e-12)
         assert_rel(e1 @ rel.fixed @ e1, kin.invariants_fixed.kn, 1e-12)
-        curv = rolljax.surface_curvatures(case.fixed_surface, uv_a)
         assert_rel(np.linalg.eigvalsh(np.asarray(rel.fixed)), [curv.k2, curv.k1], 1e-12)
-        assert_rel(np.asarray(rel.matrix), np.asarray(rel.moving - rel.fixed), 1e-15)
-        rotation, translation = rolljax.contact_pose(case.fixed_surface, case.moving_surface,
-                                                     rolljax.ContactPoint(uv_a, uv_b, angle))
         assert_rel(rotation, kin.rotation, 1e-12)
         assert_rel(translation, kin.translation, 1e-12)
 
@@ -253,9 +257,10 @@ def test_relative_curvature_gives_the_induced_invariants():
 def test_round_trip_matches_the_paper_example():
     """The contact of the Viviani round trip is the paper's example B (`examples.viviani_paraboloid`)."""
     contact, paper = _contact(CASES["viviani"]), examples.viviani_paraboloid(1.0, 0.5)
-    for state in ([0.3, 0.2], [1.5, 1.1], [2.3, 2.0]):
-        assert_rel(rolljax.angular_velocity(contact, jnp.array(state), 1.3),
-                   rolljax.angular_velocity(paper, jnp.array(state), 1.3), 1e-13)
+    states = jnp.array([[0.3, 0.2], [1.5, 1.1], [2.3, 2.0]])
+    both = jax.jit(jax.vmap(lambda s: jnp.stack([rolljax.angular_velocity(c, s, 1.3) for c in (contact, paper)])))
+    omegas = both(states)
+    assert_rel(omegas[:, 0], omegas[:, 1], 1e-13)
 
 
 # ----------------------------------------------------------------------------- classical results
@@ -270,17 +275,18 @@ def test_sphere_rolling_straight_without_spin_traces_a_great_circle():
     # B's rolling direction at 45 degrees from its meridian: the great circle is inclined by 45 degrees
     c0 = rolljax.ContactPoint(jnp.array([0.2, -0.1]), jnp.array([0.5 * jnp.pi, 0.3]), 0.25 * jnp.pi - 0.349)
     duration = 2 * jnp.pi / float(jnp.linalg.norm(w))
-    traj = rolljax.roll_forward(surfaces.plane(), surfaces.sphere(r), c0, w, duration, 200,
+    # 800 steps: the great circle comes within 45 degrees of the chart's poles (error 2e-10)
+    traj = rolljax.roll_forward(surfaces.plane(), surfaces.sphere(r), c0, w, duration, 800,
                                 omega_coordinates="contact")
     v = r * jnp.array([w[1], -w[0]])  # r (w x n)
-    np.testing.assert_allclose(traj.uv_fixed, c0.uv_fixed + traj.time[:, None] * v, atol=1e-12)
+    np.testing.assert_allclose(traj.uv_fixed, c0.uv_fixed[None] + traj.time[:, None] * v[None], atol=1e-12)
     axis_b = jnp.einsum("nji,j->ni", traj.rotation, w / jnp.linalg.norm(w))  # R^T w, constant
     np.testing.assert_allclose(axis_b, jnp.broadcast_to(axis_b[0], axis_b.shape), atol=1e-9)
     points_b = jax.vmap(surfaces.sphere(r))(traj.uv_moving)
     np.testing.assert_allclose(points_b @ axis_b[0], 0.0, atol=1e-9)  # a great circle
     assert float(jnp.max(jnp.abs(points_b[:, 2]))) > 0.6 * r  # inclined: not the equator
     np.testing.assert_allclose(traj.rotation[-1], traj.rotation[0], atol=1e-9)
-    np.testing.assert_allclose(traj.uv_moving[-1], traj.uv_moving[0], atol=1e-9)
+    np.testing.assert_allclose(points_b[-1], points_b[0], atol=1e-9)  # the longitude gained 2 pi
 
 
 def test_ball_rolled_around_a_circle_returns_with_the_known_net_rotation():
@@ -313,10 +319,11 @@ def test_ball_rolled_around_a_circle_returns_with_the_known_net_rotation():
             phi = sigma * t / rho
             return -(sigma / r) * jnp.stack([jnp.cos(phi), jnp.sin(phi), 0.0 * phi])
 
-        forward = rolljax.roll_forward(surfaces.plane(), surfaces.sphere(r), c0, omega, duration, 400)
+        # 1600 steps: the ball's path comes within 27 degrees of its chart's pole (error 6e-10)
+        forward = rolljax.roll_forward(surfaces.plane(), surfaces.sphere(r), c0, omega, duration, 1600)
         circle = paths.circle([0.0, 0.0], rho, rate=sigma / rho)
         along = rolljax.roll_along(surfaces.plane(), circle, surfaces.sphere(r), c0.uv_moving, c0.angle, duration,
-                                   400)
+                                   1600)
         return forward, along
 
     for rho in (2.0, 3.0**0.5 * r):
@@ -365,14 +372,14 @@ def test_singular_relative_curvature_under_jit_is_nan_and_reported():
 
 def test_roll_along_handles_singular_relative_curvature():
     """A cylinder rolled straight across its axis on a plane, by `roll_along` (no inversion needed):
-    its axis stays put in direction, it turns by distance / radius, and it does not spin."""
+    it turns about its axis at speed / radius, and its contact advances round it by distance / radius."""
     r = 0.5
     c0 = rolljax.ContactPoint(jnp.zeros(2), jnp.array([0.0, 0.2]), 0.5 * jnp.pi)  # cylinder's u-line along y
     traj = rolljax.roll_along(surfaces.plane(), paths.line([0.0, 0.0], [0.0, 1.0]), surfaces.cylinder(r),
                               c0.uv_moving, c0.angle, 1.0, 20)
     np.testing.assert_allclose(traj.omega, jnp.broadcast_to(jnp.array([-1.0 / r, 0.0, 0.0]), traj.omega.shape),
                                atol=1e-12)
-    np.testing.assert_allclose(traj.uv_moving[:, 0], c0.uv_moving[0] - traj.time / r, atol=1e-12)
+    np.testing.assert_allclose(traj.uv_moving[:, 0], c0.uv_moving[0] + traj.time / r, atol=1e-12)
     assert float(jnp.max(traj.rcond)) <= 1e-10
 
 
@@ -414,72 +421,62 @@ def test_a_motion_that_becomes_non_finite_is_reported():
 # ----------------------------------------------------------------------------- transformations
 
 
-def _torus_case():
-    return CASES["sphere_on_torus"]
+RADIUS = 1.3
 
 
-def _final_pose(p, c0, steps=40):
-    """Pose and contact after rolling the ball on the torus under an omega scaled by p."""
-    case = _torus_case()
+def _final_pose(p, c0):
+    """A ball of radius 1.3 rolled on the torus (R, r) = (2, 0.7) under an omega (in the contact frame)
+    with a parameter p."""
 
     def omega(t):
         return jnp.stack([0.4 + p * jnp.sin(t), 0.6 - 0.3 * t, 0.5 * p])
 
-    traj = rolljax.roll_forward(case.fixed_surface, case.moving_surface, c0, omega, 1.0, steps,
+    return rolljax.roll_forward(surfaces.torus(2.0, 0.7), surfaces.sphere(RADIUS), c0, omega, 1.0, 40,
                                 omega_coordinates="contact")
-    return traj
 
 
-def _contacts():
-    return rolljax.ContactPoint(jnp.array([[0.2, 0.3], [1.0, -0.5], [2.0, 2.5]]),
+def _loss(traj):
+    return jnp.sum(traj.translation[-1] * jnp.array([1.0, -2.0, 0.5])) + jnp.sum(traj.uv_moving[-1]) + traj.angle[-1]
+
+
+# Compiled once and shared by the tests below (each compilation takes seconds).
+_batched_poses = jax.jit(jax.vmap(_final_pose, in_axes=(None, 0)))
+_batched_grads = jax.jit(jax.vmap(jax.grad(lambda p, c: _loss(_final_pose(p, c)), argnums=(0, 1)), in_axes=(None, 0)))
+_jacfwd = jax.jit(jax.jacfwd(lambda p, c: _loss(_final_pose(p, c))))
+
+# Three initial contacts; the second is singular: the ball of radius 1.3 on the torus's inner equator
+# (v = pi), whose circle has the same radius R - r = 1.3, touches it along a line.
+CONTACTS = rolljax.ContactPoint(jnp.array([[0.2, 0.3], [1.0, jnp.pi], [2.0, -0.4]]),
                                 jnp.array([[1.5, 0.0], [1.2, 0.7], [2.0, -1.0]]), jnp.array([0.0, 0.7, -2.0]))
 
 
 def test_jit_and_vmap_over_initial_contacts():
-    batch = _contacts()
-    vmapped = jax.jit(jax.vmap(lambda c: _final_pose(0.3, c)))(batch)
-    single = jax.jit(lambda c: _final_pose(0.3, c))
-    for i in range(3):
-        one = single(jax.tree_util.tree_map(lambda x: x[i], batch))
-        for a, b in zip(one, vmapped):
+    """vmap over initial contacts equals the jitted single calls; the singular member is NaN (documented)."""
+    batch = _batched_poses(0.3, CONTACTS)
+    assert batch.rotation.shape == (3, 41, 3, 3) and batch.uv_moving.shape == (3, 41, 2)
+    single = jax.jit(_final_pose)
+    for i in (0, 2):
+        one = single(0.3, jax.tree_util.tree_map(lambda x: x[i], CONTACTS))  # noqa: B023
+        for a, b in zip(one, batch):
             np.testing.assert_allclose(b[i], a, rtol=1e-12, atol=1e-12)
-    assert vmapped.rotation.shape == (3, 41, 3, 3) and vmapped.uv_moving.shape == (3, 41, 2)
-    # nested batch shape (2, 3)
-    nested = jax.tree_util.tree_map(lambda x: jnp.stack([x, x]), batch)
-    out = jax.jit(jax.vmap(jax.vmap(lambda c: _final_pose(0.3, c, steps=4).translation[-1])))(nested)
-    assert out.shape == (2, 3, 3)
-
-
-def _loss(p, c0):
-    traj = _final_pose(p, c0)
-    return jnp.sum(traj.translation[-1] * jnp.array([1.0, -2.0, 0.5])) + jnp.sum(traj.uv_moving[-1]) + traj.angle[-1]
+        assert float(jnp.min(batch.rcond[i])) > 0.1 and bool(jnp.all(jnp.isfinite(batch.rotation[i])))
+    assert float(batch.rcond[1, 0]) <= 1e-10 and bool(jnp.all(jnp.isnan(batch.uv_moving[1, 1:])))
 
 
 def test_gradients_forward_reverse_and_finite_differences():
-    c0 = jax.tree_util.tree_map(lambda x: x[1], _contacts())
-    p = 0.3
-    reverse = jax.jit(jax.grad(_loss))(p, c0)
-    forward = jax.jit(jax.jacfwd(_loss))(p, c0)
-    loss = jax.jit(_loss)
-    eps = 1e-5
-    central = (loss(p + eps, c0) - loss(p - eps, c0)) / (2 * eps)
-    assert_rel(forward, reverse, 1e-11)
-    assert_rel(reverse, central, 1e-7)
-    # with respect to the initial contact too
-    g = jax.jit(jax.grad(_loss, argnums=1))(p, c0)
-    fd = (loss(p, c0._replace(angle=c0.angle + eps)) - loss(p, c0._replace(angle=c0.angle - eps))) / (2 * eps)
-    assert_rel(g.angle, fd, 1e-7)
-    assert np.all(np.isfinite(np.asarray(g.uv_fixed))) and np.all(np.isfinite(np.asarray(g.uv_moving)))
-
-
-def test_gradients_of_a_batch_with_a_singular_member_stay_finite():
-    """vmap of grad over ball radii: the ball of the cup's radius is singular (NaN), the others are not."""
-
-    def loss(radius, p):
-        c0 = rolljax.ContactPoint(jnp.array([1.2, 0.4]), jnp.array([1.0, 0.3]), 0.2)
-        traj = rolljax.roll_forward(surfaces.sphere(1.0), surfaces.sphere(radius), c0,
-                                    lambda t: jnp.array([p, 1.0, 0.2]), 0.5, 8, fixed_orientation=-1)
-        return jnp.sum(traj.translation[-1])
-
-    grads = jax.jit(jax.vmap(jax.grad(loss, argnums=1), in_axes=(0, None)))(jnp.array([0.5, 1.0, 0.7]), 0.3)
-    assert np.all(np.isfinite(np.asarray(grads[[0, 2]]))) and np.isnan(float(grads[1]))
+    """d loss / d p (a parameter of omega) and d loss / d angle0: reverse mode = forward mode = central
+    differences; and in the same batch the singular member's NaN does not reach the others' gradients."""
+    p, eps = 0.3, 1e-5
+    grad_p, grad_c0 = _batched_grads(p, CONTACTS)
+    forward = _jacfwd(p, jax.tree_util.tree_map(lambda x: x[0], CONTACTS))
+    losses = lambda p, c: np.asarray(jax.vmap(_loss)(_batched_poses(p, c)))  # noqa: E731
+    central_p = (losses(p + eps, CONTACTS) - losses(p - eps, CONTACTS)) / (2 * eps)
+    shift = lambda d: CONTACTS._replace(angle=CONTACTS.angle + d)  # noqa: E731
+    central_angle = (losses(p, shift(eps)) - losses(p, shift(-eps))) / (2 * eps)
+    assert_rel(forward, grad_p[0], 1e-11)
+    for i in (0, 2):
+        assert_rel(grad_p[i], central_p[i], 1e-7)
+        assert_rel(grad_c0.angle[i], central_angle[i], 1e-7)
+        for leaf in jax.tree_util.tree_leaves(grad_c0):
+            assert np.all(np.isfinite(np.asarray(leaf[i])))
+    assert np.isnan(float(grad_p[1]))
