@@ -9,8 +9,12 @@ Trans. Robotics 26(2), 2010, in pure JAX: every function works under ``jax.jit``
 from importlib.metadata import PackageNotFoundError, version
 
 from . import examples as examples
+from . import losses as losses
 from . import paths as paths
 from . import surfaces as surfaces
+from ._arclength import arc_length as arc_length
+from ._arclength import arc_length_inverse as arc_length_inverse
+from ._arclength import paired_states as paired_states
 from ._contact import Contact as Contact
 from ._contact import InducedInvariants as InducedInvariants
 from ._contact import Kinematics as Kinematics
@@ -34,6 +38,8 @@ from ._forward import contact_pose as contact_pose
 from ._forward import relative_curvature as relative_curvature
 from ._forward import roll_along as roll_along
 from ._forward import roll_forward as roll_forward
+from ._fit import FitResult as FitResult
+from ._fit import fit as fit
 from ._frame import Frame as Frame
 from ._frame import Invariants as Invariants
 from ._frame import SurfaceCurvatures as SurfaceCurvatures

@@ -1,4 +1,5 @@
-r"""Paths in a surface's parameter plane, ``path(t) -> (2,)`` for a scalar ``t``.
+r"""Paths in a surface's parameter plane, ``path(t) -> (2,)`` for a scalar ``t``: lines,
+circles, Bezier and B-spline paths (with :func:`with_ends` to keep end points fixed).
 
 Combine with a surface through :func:`rolljax.curve_on_surface`.  The parameter
 ``t`` need not be arc length.  All paths are jet-safe and differentiable in
@@ -70,5 +71,67 @@ def bezier(control_points: Array) -> Path:
 
     def path(t: Array) -> Array:
         return bezier_point(cp, t)
+
+    return path
+
+
+def with_ends(start: Sequence[float] | Array, interior: Array, end: Sequence[float] | Array) -> Array:
+    """Control points ``[start, *interior, end]``: fit the interior, keep the end points fixed.
+
+    Args:
+        start, end: ``(2,)``.
+        interior: ``(m, 2)``, ``m >= 0``.
+
+    Returns:
+        ``(m + 2, 2)``, for :func:`bezier` or :func:`bspline`.
+    """
+    a = _checks.check_array_shape(start, "start", (2,))
+    b = _checks.check_array_shape(end, "end", (2,))
+    mid = _checks.check_array_shape(interior, "interior", (None, 2))
+    return jnp.concatenate([a[None], mid, b[None]], axis=0)
+
+
+def bspline(control_points: Array, degree: int = 3) -> Path:
+    r"""The clamped uniform B-spline path of ``degree`` through ``control_points``, ``t`` in ``[0, 1]``.
+
+    Knots ``[0]*(k+1) + uniform interior + [1]*(k+1)`` for ``n`` control points and degree
+    ``k``: the path starts at the first and ends at the last control point, is
+    ``C^(k-1)``, and moving one control point changes it only on ``k + 1`` spans.
+    The basis is evaluated by the Cox-de Boor recursion over all basis functions at
+    once (no dynamic indexing; jet-safe), differentiable in the control points.
+
+    Args:
+        control_points: ``(n, 2)`` with ``n >= degree + 1``.
+        degree: the polynomial degree ``k >= 1`` (static).
+    """
+    cp = jnp.asarray(control_points)
+    if not isinstance(degree, int) or degree < 1:
+        raise ValueError(f"`degree` must be a Python int >= 1, got {degree!r}.")
+    if cp.ndim != 2 or cp.shape[1] != 2 or cp.shape[0] < degree + 1:
+        raise ValueError(
+            f"`control_points` must have shape (n, 2) with n >= degree + 1 = {degree + 1}, got shape {cp.shape}."
+        )
+    n = cp.shape[0]
+    inner = [i / (n - degree) for i in range(1, n - degree)]
+    knots = [0.0] * (degree + 1) + inner + [1.0] * (degree + 1)
+    last = n - 1  # the last non-empty span [knots[last], knots[last + 1]] is closed at t = 1
+
+    def path(t: Array) -> Array:
+        basis = []
+        for i in range(len(knots) - 1):
+            lo, hi = knots[i], knots[i + 1]
+            inside = (t >= lo) & ((t < hi) | ((i == last) & (t <= hi))) if hi > lo else jnp.zeros((), bool)
+            basis.append(jnp.where(inside, 1.0, 0.0).astype(cp.dtype))
+        for p in range(1, degree + 1):
+            nxt = []
+            for i in range(len(knots) - 1 - p):
+                term = 0.0
+                if knots[i + p] > knots[i]:
+                    term = term + (t - knots[i]) / (knots[i + p] - knots[i]) * basis[i]
+                if knots[i + p + 1] > knots[i + 1]:
+                    term = term + (knots[i + p + 1] - t) / (knots[i + p + 1] - knots[i + 1]) * basis[i + 1]
+                nxt.append(term + jnp.zeros_like(t))
+            basis = nxt
+        return jnp.tensordot(jnp.stack(basis), cp, axes=1)
 
     return path

@@ -1,0 +1,247 @@
+"""Batched evaluation against hand-written closed forms (issue 4), on the paper's example B.
+
+    python benchmarks/bench_batch.py [--quick]
+
+Prints, for N random contact states (float64, after compilation, medians of
+interleaved repeats):
+
+  (a) rolljax.angular_velocity, jitted and vmapped (autodiff of the curves);
+  (b) the closed form (29), (34), (16) hand-written in vectorised NumPy;
+  (c) the same closed form in jitted JAX;
+
+the ratios a/b and a/c, the compile time of (a), and the peak memory of (a) at the
+largest N (XLA's buffer sizes, and the process's peak RSS in a fresh subprocess).
+Then rolljax.roll of 1,000 contacts (random R, v0 and start) for 1,000 steps,
+batched, against a loop of scipy.integrate.solve_ivp over the same contacts at
+matching accuracy.  Ratios, not seconds, are the result: the machine is shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import rolljax  # noqa: E402
+from rolljax import examples  # noqa: E402
+
+R_, V0 = 1.0, 0.5
+
+
+def omega_numpy(theta, u, R=R_, v0=V0):
+    """(b): eqs. (27)-(29), (32)-(34) and (16) by hand, vectorised NumPy; returns (N, 3)."""
+    c, s = np.cos(theta), np.sin(theta)
+    ch, sh = np.cos(0.5 * theta), np.sin(0.5 * theta)
+    q = 1.0 + ch * ch
+    sq = np.sqrt(q)
+    e1 = np.stack([-s, c, ch]) / sq
+    e3 = np.stack([c, s, np.zeros_like(c)])
+    e2 = np.stack([e3[1] * e1[2] - e3[2] * e1[1], e3[2] * e1[0] - e3[0] * e1[2], e3[0] * e1[1] - e3[1] * e1[0]])
+    kg = -sh / (2 * R * q * sq)
+    kn = -1.0 / (R * q)
+    tg = ch / (R * q)
+    u2 = u * u + 1.0
+    w = u2 + v0 * v0
+    sw = np.sqrt(w)
+    kgb = -v0 / (u2 * np.sqrt(u2) * sw)
+    knb = -1.0 / (u2 * sw)
+    tgb = -u * v0 / (u2 * w)
+    wx, wy, wz = -(tgb - tg), knb - kn, -(kgb - kg)
+    return (wx * e1 + wy * e2 + wz * e3).T
+
+
+def omega_jax(theta, u, R=R_, v0=V0):
+    """(c): the same closed form, in JAX."""
+    c, s = jnp.cos(theta), jnp.sin(theta)
+    ch, sh = jnp.cos(0.5 * theta), jnp.sin(0.5 * theta)
+    q = 1.0 + ch * ch
+    sq = jnp.sqrt(q)
+    e1 = jnp.stack([-s, c, ch]) / sq
+    e3 = jnp.stack([c, s, jnp.zeros_like(c)])
+    e2 = jnp.stack([e3[1] * e1[2] - e3[2] * e1[1], e3[2] * e1[0] - e3[0] * e1[2], e3[0] * e1[1] - e3[1] * e1[0]])
+    kg = -sh / (2 * R * q * sq)
+    kn = -1.0 / (R * q)
+    tg = ch / (R * q)
+    u2 = u * u + 1.0
+    w = u2 + v0 * v0
+    sw = jnp.sqrt(w)
+    kgb = -v0 / (u2 * jnp.sqrt(u2) * sw)
+    knb = -1.0 / (u2 * sw)
+    tgb = -u * v0 / (u2 * w)
+    wx, wy, wz = -(tgb - tg), knb - kn, -(kgb - kg)
+    return (wx * e1 + wy * e2 + wz * e3).T
+
+
+CONTACT = examples.viviani_paraboloid(R_, V0)
+
+
+def make_a():
+    return jax.jit(jax.vmap(lambda s: rolljax.angular_velocity(CONTACT, s, 1.0)))
+
+
+def make_c():
+    return jax.jit(lambda s: omega_jax(s[:, 0], s[:, 1]))
+
+
+def states(n, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform([-6.0, -2.0], [6.0, 2.0], (n, 2))
+
+
+def median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        jax.block_until_ready(out)
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def peak_rss_subprocess(n):
+    """Peak RSS (MB) of a fresh process that evaluates (a) at N = n, minus its RSS before."""
+    code = f"""
+import resource, jax
+jax.config.update("jax_enable_x64", True)
+import numpy as np, jax.numpy as jnp, rolljax
+c = rolljax.examples.viviani_paraboloid({R_}, {V0})
+f = jax.jit(jax.vmap(lambda s: rolljax.angular_velocity(c, s, 1.0)))
+s = jnp.asarray(np.random.default_rng(0).uniform([-6, -2], [6, 2], (1000, 2)))
+jax.block_until_ready(f(s))
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+s = jnp.asarray(np.random.default_rng(0).uniform([-6, -2], [6, 2], ({n}, 2)))
+jax.block_until_ready(f(s))
+print(before, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    before, after = map(int, out.stdout.split())
+    return after / 1024, (after - before) / 1024
+
+
+def bench_omega(sizes, repeats):
+    f_a, f_c = make_a(), make_c()
+    s0 = jnp.asarray(states(sizes[0]))
+    t0 = time.perf_counter()
+    f_a.lower(s0).compile()
+    compile_a = time.perf_counter() - t0
+    rows = []
+    for n in sizes:
+        s_np = states(n)
+        s = jnp.asarray(s_np)
+        wa, wc, wb = f_a(s), f_c(s), omega_numpy(s_np[:, 0], s_np[:, 1])
+        err = max(float(jnp.max(jnp.abs(wa - wc))), float(np.max(np.abs(np.asarray(wa) - wb))))
+        assert err < 1e-12, err
+        ta, tb, tc = [], [], []
+        for _ in range(repeats):  # interleaved
+            ta.append(median_time(lambda: f_a(s), 1))
+            tb.append(median_time(lambda: omega_numpy(s_np[:, 0], s_np[:, 1]), 1))
+            tc.append(median_time(lambda: f_c(s), 1))
+        ta, tb, tc = (float(np.median(x)) for x in (ta, tb, tc))
+        rows.append((n, ta / n * 1e9, tb / n * 1e9, tc / n * 1e9, ta / tb, ta / tc, err))
+    mem = f_a.lower(jnp.asarray(states(sizes[-1]))).compile().memory_analysis()
+    return compile_a, rows, mem
+
+
+# --- roll: 1,000 contacts, 1,000 steps ------------------------------------------------
+
+def contacts(n, seed=1):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(0.8, 1.5, n), rng.uniform(0.0, 1.0, n), rng.uniform([0.0, -1.0], [1.0, 1.0], (n, 2))
+
+
+def sigma_fn(t):
+    return 1.0 + 0.3 * jnp.sin(t)
+
+
+def roll_batched(duration, steps):
+    @jax.jit
+    def run(R, v0, s0):
+        return jax.vmap(
+            lambda r, v, s: rolljax.roll(examples.viviani_paraboloid(r, v), s, sigma_fn, duration, steps).state
+        )(R, v0, s0)
+
+    return run
+
+
+def scipy_loop(R, v0, s0, duration, steps, rtol):
+    from scipy.integrate import solve_ivp
+
+    t_eval = np.linspace(0.0, duration, steps + 1)
+    out = np.empty((len(R), steps + 1, 2))
+    for i in range(len(R)):
+        r = R[i]
+
+        def rhs(t, y):
+            sg = 1.0 + 0.3 * np.sin(t)
+            return [sg / (r * np.sqrt(1.0 + np.cos(0.5 * y[0]) ** 2)), sg / np.sqrt(1.0 + y[1] ** 2)]
+
+        sol = solve_ivp(rhs, (0.0, duration), s0[i], method="RK45", t_eval=t_eval, rtol=rtol, atol=rtol * 1e-2)
+        out[i] = sol.y.T
+    return out
+
+
+def bench_roll(n_contacts, steps, duration=3.0):
+    R, v0, s0 = contacts(n_contacts)
+    run = roll_batched(duration, steps)
+    args = (jnp.asarray(R), jnp.asarray(v0), jnp.asarray(s0))
+    t0 = time.perf_counter()
+    jax.block_until_ready(run(*args))
+    compile_time = time.perf_counter() - t0
+    ours = np.asarray(run(*args))
+    ref = np.asarray(jax.jit(jax.vmap(
+        lambda r, v, s: rolljax.roll(examples.viviani_paraboloid(r, v), s, sigma_fn, duration, steps, substeps=8).state
+    ))(*args))
+    err_ours = float(np.max(np.abs(ours - ref)))
+    # scipy at the loosest tolerance that is at least as accurate as rolljax (matching accuracy)
+    sub = slice(0, 20)
+    for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11):
+        err_sp = float(np.max(np.abs(scipy_loop(R[sub], v0[sub], s0[sub], duration, steps, rtol) - ref[sub])))
+        if err_sp <= err_ours:
+            break
+    t_ours = median_time(lambda: run(*args), 5)
+    t0 = time.perf_counter()
+    sp = scipy_loop(R, v0, s0, duration, steps, rtol)
+    t_sp = time.perf_counter() - t0
+    err_sp = float(np.max(np.abs(sp - ref)))
+    return dict(compile=compile_time, ours=t_ours, scipy=t_sp, rtol=rtol, err_ours=err_ours, err_scipy=err_sp)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke run")
+    args = parser.parse_args(argv)
+    sizes = [100, 1000, 10_000] if args.quick else [100, 1000, 10_000, 100_000, 1_000_000]
+    repeats = 5 if args.quick else 9
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, jax {jax.__version__}, float64")
+    compile_a, rows, mem = bench_omega(sizes, repeats)
+    print(f"compile time of (a): {compile_a:.2f} s")
+    print("| N | (a) rolljax ns/pt | (b) NumPy ns/pt | (c) JAX closed form ns/pt | a/b | a/c |")
+    print("|---:|---:|---:|---:|---:|---:|")
+    for n, a, b, c, ab, ac, _ in rows:
+        print(f"| {n:,} | {a:.1f} | {b:.1f} | {c:.1f} | {ab:.2f} | {ac:.2f} |")
+    n = sizes[-1]
+    total = mem.argument_size_in_bytes + mem.output_size_in_bytes + mem.temp_size_in_bytes
+    print(f"XLA buffers of (a) at N = {n:,}: arguments {mem.argument_size_in_bytes / 2**20:.1f} MB, output "
+          f"{mem.output_size_in_bytes / 2**20:.1f} MB, temporaries {mem.temp_size_in_bytes / 2**20:.1f} MB, "
+          f"total {total / 2**20:.1f} MB")
+    rss, delta = peak_rss_subprocess(n)
+    print(f"peak RSS of a fresh process evaluating (a) at N = {n:,}: {rss:.0f} MB (+{delta:.0f} MB for the call)")
+    r = bench_roll(100 if args.quick else 1000, 1000)
+    print(f"roll, {100 if args.quick else 1000} contacts x 1,000 steps: rolljax batched {r['ours']:.3f} s "
+          f"(compile {r['compile']:.1f} s, max state error {r['err_ours']:.1e}); scipy solve_ivp loop (RK45, "
+          f"rtol {r['rtol']:.0e}) {r['scipy']:.2f} s (max error {r['err_scipy']:.1e}); ratio {r['scipy'] / r['ours']:.0f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,159 @@
+r"""Arc length along a curve and its inverse, differentiable in the curve's parameters.
+
+.. math:: s(t_0, t_1) = \int_{t_0}^{t_1} |\dot M(t)|\,dt
+
+by composite Gauss-Legendre quadrature (``panels`` equal panels of ``nodes``
+points each, so ``panels * nodes`` evaluations of the speed): for an analytic
+curve the error decays geometrically with ``nodes``; the default (16 panels of 8
+nodes) gives 1e-14 relative on the paper's example B.  The inverse, the parameter
+reached after arc length ``s``, is Newton's method on that quadrature,
+``t <- t - (s(t_0, t) - s) / |\dot M(t)|``, for a fixed number of iterations, so
+both functions are pure, jit, vmap and differentiate (through the iterations, which
+have converged) with respect to ``t``, ``s`` and any parameter the curve closes over.
+
+Use them to pair two curves at equal arc length while their shapes change
+(the no-slip condition ``s = s'`` of Sec. III).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import _checks
+from ._curve import Curve
+from ._vector import norm
+
+Array = jax.Array
+
+
+@lru_cache(maxsize=None)
+def _gauss_legendre(nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    return x, w
+
+
+def speed(curve: Curve, t: Array) -> Array:
+    """``|d point / dt|`` at ``t`` (one forward-mode pass)."""
+    _, dp = jax.jvp(lambda s: _checks.check_output_shape(curve.point(s), (3,), "point"), (t,), (jnp.ones_like(t),))
+    return norm(dp)
+
+
+def _check_quadrature(panels: int, nodes: int) -> None:
+    for value, name in ((panels, "panels"), (nodes, "nodes")):
+        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+            raise ValueError(f"`{name}` must be a Python int >= 1, got {value!r}.")
+
+
+def _length(curve: Curve, t0: Array, t1: Array, panels: int, nodes: int) -> Array:
+    x, w = _gauss_legendre(nodes)
+    dtype = jnp.result_type(t0, t1)
+    edges = jnp.linspace(0.0, 1.0, panels + 1, dtype=dtype)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    half = 0.5 / panels
+    frac = (mid[:, None] + half * jnp.asarray(x, dtype)[None, :]).reshape(-1)  # in (0, 1)
+    ts = t0 + (t1 - t0) * frac
+    speeds = jax.vmap(lambda t: speed(curve, t))(ts)
+    weights = jnp.tile(jnp.asarray(w, dtype), panels) * half
+    return (t1 - t0) * jnp.sum(weights * speeds)
+
+
+def arc_length(curve: Curve, t0: Array, t1: Array, panels: int = 16, nodes: int = 8) -> Array:
+    r"""The arc length :math:`\int_{t_0}^{t_1}|\dot M|\,dt` of ``curve`` (negative if ``t1 < t0``).
+
+    Args:
+        curve: a :class:`~rolljax.Curve` (only ``curve.point`` is used).
+        t0, t1: scalar parameters.
+        panels, nodes: the composite Gauss-Legendre rule (static ints).
+
+    Returns:
+        A scalar.  Differentiable in ``t0``, ``t1`` and the curve's parameters.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> circle = rolljax.Curve(lambda t: jnp.stack([2 * jnp.cos(t), 2 * jnp.sin(t), 0 * t]),
+        ...                        lambda t: jnp.array([0.0, 0.0, 1.0]))
+        >>> round(float(rolljax.arc_length(circle, 0.0, jnp.pi)), 5)   # half a circle of radius 2
+        6.28319
+    """
+    _checks.as_curve(curve)
+    _check_quadrature(panels, nodes)
+    t0 = _checks.as_float_scalar(t0, "t0")
+    t1 = _checks.as_float_scalar(t1, "t1")
+    return _length(curve, t0, t1, panels, nodes)
+
+
+def arc_length_inverse(curve: Curve, t0: Array, s: Array, iterations: int = 8, panels: int = 16,
+                       nodes: int = 8) -> Array:
+    r"""The parameter ``t`` with :func:`arc_length` ``(curve, t0, t) = s``.
+
+    Newton's method from ``t0 + s / |\dot M(t_0)|``, ``iterations`` steps (static),
+    each a quadrature of ``panels * nodes`` speed evaluations.  The curve must
+    have nonzero speed between ``t0`` and the answer.
+
+    Args:
+        curve: a :class:`~rolljax.Curve`.
+        t0: scalar start parameter.
+        s: scalar arc length (negative goes backwards).
+        iterations: Newton steps (quadratic convergence; 8 reaches float64
+            precision from the linear first guess on smooth curves).
+
+    Returns:
+        A scalar ``t``.  Differentiable in ``t0``, ``s`` and the curve's parameters;
+        first derivatives are exact (implicit differentiation of ``s(t0, t) = s``),
+        higher ones are not.
+    """
+    _checks.as_curve(curve)
+    _check_quadrature(panels, nodes)
+    if not isinstance(iterations, (int, np.integer)) or iterations < 1:
+        raise ValueError(f"`iterations` must be a Python int >= 1, got {iterations!r}.")
+    t0 = _checks.as_float_scalar(t0, "t0")
+    s = _checks.as_float_scalar(s, "s")
+    t = t0 + s / speed(curve, t0)
+
+    def newton(_, t):
+        return t - (_length(curve, t0, t, panels, nodes) - s) / speed(curve, t)
+
+    t_star = jax.lax.stop_gradient(jax.lax.fori_loop(0, int(iterations), newton, t))
+    # One more Newton step from the converged t*, differentiated: its derivative is
+    # -(d_theta L d theta + d_t0 L dt0 - ds) / speed(t*), the implicit-function theorem,
+    # exact to first order (the residual L(t*) - s vanishes).  Autodiff through all the
+    # iterations gives the same numbers but traced 8 quadratures per derivative:
+    # value_and_grad of the issue-6 recovery loss compiled in 7.5 s that way.
+    return t_star - (_length(curve, t0, t_star, panels, nodes) - s) / jax.lax.stop_gradient(speed(curve, t_star))
+
+
+def paired_states(contact, state0: Array, s: Array, iterations: int = 8, panels: int = 16, nodes: int = 8) -> Array:
+    r"""Contact states at arc lengths ``s`` from ``state0`` on **both** curves (the pairing ``s = s'``).
+
+    ``state[k] = [t_A(s_k), t_B(s_k)]`` with ``arc_length(L, t_A0, t_A) = arc_length(L', t_B0, t_B) = s_k``:
+    the states that rolling without slip visits, independent of the rolling speed.
+
+    Args:
+        contact: a :class:`~rolljax.Contact`.
+        state0: ``(2,)``, the starting state.
+        s: ``(n,)`` arc lengths (or a scalar, giving ``(2,)``).
+
+    Returns:
+        ``(n, 2)`` (or ``(2,)``).  Differentiable in ``state0``, ``s`` and the
+        curves' parameters, so the pairing follows the shapes while they are fitted.
+    """
+    from ._checks import as_state
+
+    state0 = as_state(state0, "state0")
+    s = jnp.asarray(s, state0.dtype)
+
+    def one(sk: Array) -> Array:
+        return jnp.stack([
+            arc_length_inverse(contact.fixed, state0[0], sk, iterations, panels, nodes),
+            arc_length_inverse(contact.moving, state0[1], sk, iterations, panels, nodes),
+        ])
+
+    if s.ndim == 0:
+        return one(s)
+    if s.ndim != 1:
+        raise ValueError(f"`s` must be a scalar or have shape (n,), got shape {s.shape}.")
+    return jax.vmap(one)(s)

@@ -1,0 +1,154 @@
+r"""Minimise a loss over a parameter pytree with optax, in jitted chunks of steps.
+
+``fit(loss, params)`` runs optax's L-BFGS with its zoom line search (the default,
+which converges to float64 precision on the smooth least-squares problems of
+contact-path design) or any other optax optimizer.  The steps run inside
+``jax.lax.scan`` in chunks of ``chunk`` steps; between chunks, Python checks the
+loss and gradient for non-finite values (and raises rather than return NaN
+parameters), stops on convergence, and calls the optional progress ``callback``.
+
+Convergence: the global l2 norm of the gradient is at most ``tol``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, NamedTuple, Optional
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from . import _checks
+
+Array = jax.Array
+PyTree = Any
+
+
+class FitResult(NamedTuple):
+    """What :func:`fit` returns.
+
+    Attributes:
+        params: the fitted parameters (same pytree structure as the input).
+        losses: ``(steps + 1,)``, the loss before each step, the last entry after the last step.
+        steps: the number of optimizer steps taken.
+        converged: whether the gradient norm reached ``tol``.
+        grad_norm: the final gradient's global l2 norm.
+    """
+
+    params: PyTree
+    losses: Array
+    steps: int
+    converged: bool
+    grad_norm: float
+
+
+def _tree_finite(tree: PyTree) -> Array:
+    leaves = jax.tree.leaves(tree)
+    return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in leaves])) if leaves else jnp.array(True)
+
+
+def _tree_norm(tree: PyTree) -> Array:
+    return jnp.sqrt(sum(jnp.sum(jnp.square(x)) for x in jax.tree.leaves(tree)))
+
+
+def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: Optional[optax.GradientTransformation] = None,
+        steps: int = 200, tol: float = 1e-10, callback: Optional[Callable[[int, float, PyTree], None]] = None,
+        chunk: int = 10) -> FitResult:
+    r"""Minimise ``loss(params)`` with optax.
+
+    Args:
+        loss: ``loss(params) -> ()``, a pure JAX function of the parameter pytree
+            (it is jitted and differentiated with ``jax.value_and_grad``).
+        params: the starting parameters, a pytree of float arrays.
+        optimizer: an optax optimizer; default ``optax.lbfgs()`` (L-BFGS with a
+            zoom line search).  Optimizers that use the loss value (line searches)
+            get ``value``, ``grad`` and ``value_fn`` passed to ``update``.
+        steps: the maximum number of optimizer steps.
+        tol: stop when the gradient's global l2 norm is at most ``tol``.
+        callback: optional ``callback(step, loss, params)``, called after every
+            ``chunk`` steps (for a progress bar or logging).
+        chunk: steps per jitted chunk (static).
+
+    Returns:
+        :class:`FitResult` ``(params, losses, steps, converged, grad_norm)``.
+
+    Raises:
+        ValueError: if ``loss`` does not return a scalar, or ``params`` contain
+            non-finite values.
+        FloatingPointError: if the loss or its gradient becomes non-finite during
+            the run (the message gives the step).
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> res = rolljax.fit(lambda p: jnp.sum((p - jnp.array([1.0, -2.0])) ** 2), jnp.zeros(2))
+        >>> [round(float(x), 4) for x in res.params], res.converged
+        ([1.0, -2.0], True)
+    """
+    _checks.check_callable(loss, "loss")
+    leaves = jax.tree.leaves(params)
+    if not leaves:
+        raise ValueError("`params` must contain at least one array.")
+    for leaf in leaves:
+        if not jnp.issubdtype(jnp.asarray(leaf).dtype, jnp.floating):
+            raise TypeError(f"`params` must be floating-point arrays, got dtype {jnp.asarray(leaf).dtype}.")
+    params = jax.tree.map(jnp.asarray, params)
+    if not bool(_tree_finite(params)):
+        raise ValueError("`params` contain non-finite values (NaN or inf); start from finite parameters.")
+    out = jax.eval_shape(loss, params)
+    if not hasattr(out, "shape") or out.shape != ():
+        raise ValueError(f"`loss` must return a scalar, got {getattr(out, 'shape', type(out).__name__)}.")
+    for value, name in ((steps, "steps"), (chunk, "chunk")):
+        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+            raise ValueError(f"`{name}` must be a Python int >= 1, got {value!r}.")
+    optimizer = optax.lbfgs() if optimizer is None else optimizer
+    value_and_grad = optax.value_and_grad_from_state(loss)
+    uses_state = True
+    try:
+        state = optimizer.init(params)
+        jax.eval_shape(lambda p, s: value_and_grad(p, state=s), params, state)
+    except (KeyError, ValueError, TypeError):
+        uses_state = False  # the optimizer keeps no value/grad in its state: plain value_and_grad
+        value_and_grad = jax.value_and_grad(loss)
+        state = optimizer.init(params)
+
+    def one_step(carry, index):
+        p, s, done, remaining = carry
+        v, g = value_and_grad(p, state=s) if uses_state else value_and_grad(p)
+        gnorm = _tree_norm(g)
+        finite = jnp.isfinite(v) & _tree_finite(g)
+        stop = done | ~finite | (gnorm <= tol) | (index >= remaining)
+        updates, s_new = optimizer.update(g, s, p, value=v, grad=g, value_fn=loss)
+        p_new = optax.apply_updates(p, updates)
+        keep = lambda new, old: jax.tree.map(lambda a, b: jnp.where(stop, b, a), new, old)  # noqa: E731
+        return (keep(p_new, p), keep(s_new, s), stop, remaining), (v, gnorm, finite, stop)
+
+    @jax.jit
+    def run_chunk(p, s, remaining):
+        carry = (p, s, jnp.array(False), remaining)
+        (p, s, _, _), out = jax.lax.scan(one_step, carry, jnp.arange(chunk))
+        return p, s, out
+
+    losses: list[float] = []
+    taken = 0
+    final = gnorm = None
+    while final is None:
+        # with nothing left to do (remaining = 0) the chunk only evaluates the loss and
+        # gradient at the current parameters: the same compiled function, no extra compile
+        params, state, (vs, gs, finite, stopped) = run_chunk(params, state, steps - taken)
+        vs, gs, finite, stopped = (np.asarray(x) for x in (vs, gs, finite, stopped))
+        active = int(np.argmax(stopped)) if stopped.any() else chunk  # updates applied in this chunk
+        if not finite[: active + 1].all():
+            k = int(np.argmax(~finite))
+            raise FloatingPointError(
+                f"fit stopped at step {taken + k}: the loss or its gradient is not finite "
+                f"(loss = {float(vs[k])!r}); the parameters before that step were finite."
+            )
+        losses.extend(float(v) for v in vs[:active])
+        taken += active
+        if stopped.any():
+            final, gnorm = float(vs[active]), float(gs[active])
+        if callback is not None:
+            callback(taken, float(vs[min(active, chunk - 1)]), params)
+    history = jnp.asarray(np.array(losses + [final]))
+    return FitResult(params, history, taken, bool(gnorm <= tol), gnorm)

@@ -1,0 +1,144 @@
+r"""Loss terms for contact-path design, each a pure, differentiable JAX function returning a scalar.
+
+Combine them into one ``loss(params)`` and minimise it with :func:`rolljax.fit`.
+The kinematic terms take the contact's :class:`~rolljax.Kinematics` at a batch of
+stations, computed once by :func:`kinematics_at` and shared by all terms (the
+frames and their derivatives are the expensive part).  The states are usually
+:func:`rolljax.paired_states` (equal arc length on both curves, the no-slip
+pairing).  Notation: ``omega_k`` is B's angular velocity (16) at station ``k``,
+``(e1, e2, e3)`` the contact frame there.
+
+Example:
+    >>> import jax, jax.numpy as jnp, rolljax
+    >>> from rolljax import examples, losses
+    >>> def loss(p):
+    ...     c = examples.viviani_paraboloid(p[0], p[1])
+    ...     kin = losses.kinematics_at(c, rolljax.paired_states(c, jnp.array([0.3, 0.2]), jnp.linspace(0, 3, 8)))
+    ...     return losses.spin(kin) + 0.1 * losses.omega_tracking(kin, jnp.zeros((8, 3)), part="roll")
+    >>> bool(jnp.isfinite(jax.grad(loss)(jnp.array([1.0, 0.5]))).all())
+    True
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import jax
+import jax.numpy as jnp
+
+from . import _checks
+from ._arclength import arc_length
+from ._contact import Contact, Kinematics, _check_contact, kinematics_unchecked
+from ._curve import Curve
+
+Array = jax.Array
+
+_PARTS = ("all", "roll", "spin")
+_FRAMES = ("fixed", "darboux")
+
+
+def kinematics_at(contact: Contact, states: Array, sigma: float | Array = 1.0) -> Kinematics:
+    """The :class:`~rolljax.Kinematics` at a batch of states, ``(n, 2)``, for rolling speed ``sigma``.
+
+    Every field has a leading axis of length ``n``.  Compute it once per loss and pass it
+    to :func:`omega_tracking` and :func:`spin`.
+    """
+    _check_contact(contact)
+    states = _checks.check_array_shape(states, "states", (None, 2))
+    return jax.vmap(lambda s: kinematics_unchecked(contact, s, sigma))(states)
+
+
+def _check_kin(kin: Kinematics) -> Kinematics:
+    if not isinstance(kin, Kinematics) or jnp.ndim(kin.omega) != 2:
+        raise TypeError("`kin` must be a batched rolljax.Kinematics, as returned by losses.kinematics_at(contact, states).")
+    return kin
+
+
+def omega_tracking(kin: Kinematics, target: Array, part: str = "all", frame: str = "fixed") -> Array:
+    r"""Mean squared error of omega against a target, :math:`\frac1n\sum_k |P(\omega_k) - P(\hat\omega_k)|^2`.
+
+    Args:
+        kin: the kinematics at ``n`` stations, from :func:`kinematics_at` (its ``sigma``
+            scales omega).
+        target: ``(n, 3)``, the wanted omega, in the coordinates chosen by ``frame``.
+        part: ``"all"``; ``"roll"``, the tangential part :math:`\omega_x e_1 + \omega_y e_2`
+            (the target is projected on the contact's tangent plane too); or
+            ``"spin"``, the normal part :math:`\omega_z e_3`.
+        frame: ``"fixed"``, omega in A's coordinates; or ``"darboux"``, its components
+            :math:`(\omega_x, \omega_y, \omega_z)` along ``(e1, e2, e3)`` (eq. 15).
+    """
+    if part not in _PARTS:
+        raise ValueError(f"`part` must be one of {_PARTS}, got {part!r}.")
+    if frame not in _FRAMES:
+        raise ValueError(f"`frame` must be one of {_FRAMES}, got {frame!r}.")
+    kin = _check_kin(kin)
+    target = _checks.check_array_shape(target, "target", (kin.omega.shape[0], 3))
+    if frame == "darboux":
+        mask = {"all": jnp.array([1.0, 1.0, 1.0]), "roll": jnp.array([1.0, 1.0, 0.0]), "spin": jnp.array([0.0, 0.0, 1.0])}[part]
+        diff = (kin.omega_frame - target) * mask[None, :]
+    else:
+        diff = kin.omega - target
+        if part != "all":
+            n = kin.frame_fixed.e3
+            normal = jnp.sum(diff * n, axis=-1, keepdims=True) * n
+            diff = normal if part == "spin" else diff - normal
+    return jnp.mean(jnp.sum(diff**2, axis=-1))
+
+
+def spin(kin: Kinematics) -> Array:
+    r"""Mean squared spin per unit rolling speed, :math:`\frac1n\sum_k (k_g'-k_g)^2` over the stations.
+
+    Zero exactly for pure rolling (Corollary 1, eq. 17: :math:`k_g = k_g'`).
+    """
+    return jnp.mean(_check_kin(kin).induced.kg ** 2)
+
+
+def arc_length_mismatch(fixed: Curve, moving: Curve, fixed_span: Sequence[float] | Array,
+                        moving_span: Sequence[float] | Array) -> Array:
+    r"""Squared difference of the two curves' lengths, :math:`(s_L - s_{L'})^2`.
+
+    ``fixed_span = (t0, t1)`` on ``fixed``, ``moving_span`` on ``moving``: rolling without
+    slip covers equal arc lengths on both (``s = s'``).
+    """
+    a = _checks.check_array_shape(fixed_span, "fixed_span", (2,))
+    b = _checks.check_array_shape(moving_span, "moving_span", (2,))
+    return (arc_length(fixed, a[0], a[1]) - arc_length(moving, b[0], b[1])) ** 2
+
+
+def orientation_error(rotation: Array, target: Array) -> Array:
+    r"""Squared rotation angle between two orientations, :math:`\theta^2` with
+    :math:`R_t^\top R = \exp(\theta [a]_\times)`, computed as
+    :math:`\theta = \operatorname{atan2}(|\mathrm{vee}(M - M^\top)|/2, (\operatorname{tr} M - 1)/2)`,
+    :math:`M = R_t^\top R` (accurate near 0 and near :math:`\pi`; gradient finite at 0)."""
+    R = _checks.check_array_shape(rotation, "rotation", (3, 3))
+    T = _checks.check_array_shape(target, "target", (3, 3))
+    M = T.T @ R
+    v = jnp.stack([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+    sq = jnp.sum(v**2)
+    small = sq == 0
+    sin_times_2 = jnp.where(small, 0.0, jnp.sqrt(jnp.where(small, 1.0, sq)))
+    angle = jnp.arctan2(0.5 * sin_times_2, 0.5 * (jnp.trace(M) - 1.0))
+    # at theta = 0 (v = 0, trace 3) use theta^2 ~ |v|^2 / 4, whose gradient is finite;
+    # v also vanishes at theta = pi (trace -1), where atan2 gives pi correctly
+    return jnp.where(small & (jnp.trace(M) > 1.0), 0.25 * sq, angle**2)
+
+
+def position_error(point: Array, target: Array) -> Array:
+    """Squared distance ``|point - target|^2`` (any equal shapes)."""
+    return jnp.sum((jnp.asarray(point) - jnp.asarray(target)) ** 2)
+
+
+def smoothness(control_points: Array) -> Array:
+    r"""Sum of squared second differences of a control polygon, :math:`\sum_i |P_{i+1} - 2P_i + P_{i-1}|^2`.
+
+    ``control_points``: ``(n, d)`` with ``n >= 3``.  Penalises kinks in Bezier and B-spline paths.
+    """
+    P = jnp.asarray(control_points)
+    if P.ndim != 2 or P.shape[0] < 3:
+        raise ValueError(f"`control_points` must have shape (n, d) with n >= 3, got shape {P.shape}.")
+    return jnp.sum((P[2:] - 2 * P[1:-1] + P[:-2]) ** 2)
+
+
+def length(curve: Curve, t0: float | Array, t1: float | Array) -> Array:
+    r"""The arc length of ``curve`` from ``t0`` to ``t1`` (a regulariser favouring short paths)."""
+    return arc_length(curve, t0, t1)

@@ -1,0 +1,186 @@
+"""Contact-path design: arc length, pairing, parameterized paths, loss terms, fit (issue 6)."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+import pytest
+import warnings
+
+from scipy.integrate import quad as _scipy_quad
+from scipy.interpolate import BSpline
+
+import rolljax
+from rolljax import examples, losses, paths, surfaces
+
+
+def quad(f, a, b, **kw):
+    """scipy's adaptive quadrature as the reference; its "roundoff detected" warning at
+    1e-15 tolerances only says it cannot certify more digits."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return _scipy_quad(f, a, b, **kw)
+
+
+def test_arc_length_against_quadrature():
+    c = examples.viviani_paraboloid(1.3, 0.7)
+    ref = quad(lambda t: 1.3 * np.sqrt(1 + np.cos(t / 2) ** 2), 0.3, 2.5, epsabs=1e-15, epsrel=1e-15, limit=200)[0]
+    assert abs(float(rolljax.arc_length(c.fixed, 0.3, 2.5)) - ref) <= 1e-10 * ref
+    ref = quad(lambda u: np.sqrt(1 + u**2), 0.2, -3.0, epsabs=1e-15, epsrel=1e-15)[0]
+    assert abs(float(rolljax.arc_length(c.moving, 0.2, -3.0)) - ref) <= 1e-10 * abs(ref)
+    # a Bezier path on a torus
+    P = jnp.array([[0.1, 0.2], [0.9, -0.4], [1.6, 1.1], [2.3, 0.5]])
+    curve = rolljax.curve_on_surface(surfaces.torus(2.0, 0.7), paths.bezier(P))
+    sp = jax.jit(jax.vmap(lambda t: rolljax.invariants(curve, t).speed))
+    ref = quad(lambda t: float(sp(jnp.array([t]))[0]), 0.0, 1.0, epsabs=1e-14, epsrel=1e-14, limit=200)[0]
+    assert abs(float(rolljax.arc_length(curve, 0.0, 1.0)) - ref) <= 1e-10 * ref
+
+
+def test_arc_length_inverse_and_pairing():
+    c = examples.viviani_paraboloid(1.0, 0.5)
+    s = jnp.linspace(-1.0, 3.0, 9)
+    st = rolljax.paired_states(c, [0.3, 0.2], s)
+    la = jax.vmap(lambda t: rolljax.arc_length(c.fixed, 0.3, t))(st[:, 0])
+    lb = jax.vmap(lambda t: rolljax.arc_length(c.moving, 0.2, t))(st[:, 1])
+    np.testing.assert_allclose(la, s, atol=1e-12)
+    np.testing.assert_allclose(lb, s, atol=1e-12)
+    # the pairing is what roll visits with sigma = 1: state(t) at t = s
+    traj = rolljax.roll(c, [0.3, 0.2], 1.0, 3.0, 300, substeps=4)
+    np.testing.assert_allclose(rolljax.paired_states(c, [0.3, 0.2], traj.time[::50]), traj.state[::50], atol=1e-11)
+
+
+def test_arc_length_gradients():
+    def f(params):
+        R, v0 = params
+        c = examples.viviani_paraboloid(R, v0)
+        return rolljax.arc_length(c.fixed, 0.3, 2.0) + rolljax.arc_length_inverse(c.fixed, 0.3, 1.5) + jnp.sum(
+            rolljax.paired_states(c, jnp.array([0.3, 0.2 + v0]), jnp.array([0.5, 2.0]))
+        )
+
+    p = jnp.array([1.2, 0.4])
+    g = jax.jit(jax.grad(f))(p)
+    np.testing.assert_allclose(jax.jit(jax.jacfwd(f))(p), g, rtol=1e-10)
+    h = 1e-6
+    fj = jax.jit(f)
+    fd = np.array([(fj(p + h * e) - fj(p - h * e)) / (2 * h) for e in np.eye(2)])
+    np.testing.assert_allclose(g, fd, rtol=1e-6)
+
+
+def test_bspline_against_scipy_and_fixed_ends():
+    cp = jnp.asarray(np.random.default_rng(0).standard_normal((7, 2)))
+    ts = jnp.linspace(0.0, 1.0, 23)
+    knots = np.r_[[0.0] * 4, np.arange(1, 4) / 4, [1.0] * 4]
+    ref = BSpline(knots, np.asarray(cp), 3)
+    path = paths.bspline(cp)
+    np.testing.assert_allclose(jax.vmap(path)(ts), ref(np.asarray(ts)), atol=1e-14)
+    np.testing.assert_allclose(jax.vmap(jax.jacfwd(path))(ts), ref.derivative()(np.asarray(ts)), atol=1e-12)
+    quadratic = paths.bspline(cp, degree=2)
+    ref2 = BSpline(np.r_[[0.0] * 3, np.arange(1, 5) / 5, [1.0] * 3], np.asarray(cp), 2)
+    np.testing.assert_allclose(jax.vmap(quadratic)(ts), ref2(np.asarray(ts)), atol=1e-14)
+    full = paths.with_ends([0.0, 1.0], cp[1:-1], [2.0, 3.0])
+    np.testing.assert_allclose(paths.bezier(full)(0.0), [0.0, 1.0])
+    np.testing.assert_allclose(paths.bspline(full)(1.0), [2.0, 3.0])
+    with pytest.raises(ValueError, match=r"n >= degree \+ 1 = 4"):
+        paths.bspline(cp[:3])
+
+
+def test_recover_paper_parameters_from_omega():
+    """Issue 6, item 1: omega at 50 equal arc-length stations in [0, 3] of example B,
+    made with (R, v0) = (1.3, 0.7), is fitted from (1.0, 0.2); both come back to 1e-6."""
+    s = jnp.linspace(0.0, 3.0, 50)
+    s0 = jnp.array([0.3, 0.2])
+
+    def contact_and_states(p):
+        c = examples.viviani_paraboloid(p[0], p[1])
+        return c, rolljax.paired_states(c, s0, s)
+
+    c, st = contact_and_states(jnp.array([1.3, 0.7]))
+    target = jax.vmap(lambda x: rolljax.angular_velocity(c, x, 1.0))(st)
+
+    def loss(p):
+        return losses.omega_tracking(losses.kinematics_at(*contact_and_states(p)), target)
+
+    res = rolljax.fit(loss, jnp.array([1.0, 0.2]), steps=100, tol=1e-12)
+    assert res.converged
+    np.testing.assert_allclose(res.params, [1.3, 0.7], rtol=1e-6)
+    assert res.losses[0] > 1e-3 and res.losses[-1] < 1e-20
+    assert res.losses.shape == (res.steps + 1,)
+
+
+def _all_loss_terms(P):
+    """Every loss term of rolljax.losses at control points P, computed on one contact and one
+    set of paired states: a torus (A) and a ball (B), each with a Bezier path."""
+    torus, ball = surfaces.torus(2.0, 0.7), surfaces.sphere(0.4)
+    rng = np.random.default_rng(3)
+    target = jnp.asarray(rng.standard_normal((5, 3)))
+    R_target = np.linalg.qr(rng.standard_normal((3, 3)))[0]
+    R_target = jnp.asarray(R_target * np.sign(np.linalg.det(R_target)))
+    c = rolljax.Contact(rolljax.curve_on_surface(torus, paths.bezier(P[:5])),
+                        rolljax.curve_on_surface(ball, paths.bezier(P[5:]), orientation=-1))
+    st = rolljax.paired_states(c, jnp.array([0.1, 0.2]), jnp.linspace(0.0, 0.8, 5))
+    kin = losses.kinematics_at(c, st, 1.3)
+    R_end, T_end = kin.rotation[-1], kin.translation[-1]
+    return {
+        "omega_all_fixed": losses.omega_tracking(kin, target),
+        "omega_roll_fixed": losses.omega_tracking(kin, target, part="roll"),
+        "omega_spin_darboux": losses.omega_tracking(kin, target, "spin", "darboux"),
+        "omega_roll_darboux": losses.omega_tracking(kin, target, part="roll", frame="darboux"),
+        "spin": losses.spin(kin),
+        "arc_length_mismatch": losses.arc_length_mismatch(c.fixed, c.moving, (0.0, 1.0), (0.0, 0.7)),
+        "orientation": losses.orientation_error(R_end, R_target),
+        "position": losses.position_error(T_end, jnp.array([1.0, 2.0, 0.5])),
+        "smoothness": losses.smoothness(P),
+        "length": losses.length(c.fixed, 0.0, 1.0),
+    }
+
+
+def test_loss_gradients_match_finite_differences():
+    """Issue 6, item 4: jax.grad of each term matches central differences (relative 1e-5).
+
+    All terms are stacked into one vector-valued function so that it compiles once;
+    the reverse-mode Jacobian (each row is one term's gradient) is checked along a
+    random direction against central differences, term by term.
+    """
+    rng = np.random.default_rng(11)
+    P = jnp.asarray(np.concatenate([
+        np.stack([np.linspace(0.1, 1.5, 5), 0.2 + 0.3 * rng.uniform(size=5)], -1),
+        np.stack([1.2 + 0.2 * rng.uniform(size=4), np.linspace(0.2, 1.5, 4)], -1),
+    ]))
+    names = sorted(jax.eval_shape(_all_loss_terms, P))
+    fn = jax.jit(lambda P: jnp.stack([v for _, v in sorted(_all_loss_terms(P).items())]))
+    direction = jnp.asarray(rng.standard_normal(P.shape))
+    J = jax.jit(jax.jacrev(fn))(P)  # (terms, 9, 2): the gradient of each term, by reverse mode
+    h = 1e-6
+    fd = (fn(P + h * direction) - fn(P - h * direction)) / (2 * h)
+    ad = jnp.einsum("kij,ij->k", J, direction)
+    assert np.all(np.isfinite(np.asarray(J)))
+    for k, name in enumerate(names):
+        assert abs(ad[k] - fd[k]) <= 1e-5 * max(abs(fd[k]), 1e-8), (name, float(ad[k]), float(fd[k]))
+        assert abs(fd[k]) > 1e-6, name  # the direction really moves every term
+
+
+def test_orientation_error_values():
+    def rot_z(a):
+        return jnp.array([[jnp.cos(a), -jnp.sin(a), 0], [jnp.sin(a), jnp.cos(a), 0], [0, 0, 1.0]])
+
+    for a in (0.0, 0.3, 2.0, np.pi):
+        assert abs(float(losses.orientation_error(rot_z(a), jnp.eye(3))) - a**2) < 1e-12
+    assert np.all(np.isfinite(jax.grad(lambda a: losses.orientation_error(rot_z(a), jnp.eye(3)))(0.0)))
+
+
+def test_fit_errors_and_other_optimizers():
+    with pytest.raises(ValueError, match=r"`loss` must return a scalar, got \(2,\)"):
+        rolljax.fit(lambda p: p * 2, jnp.ones(2))
+    with pytest.raises(ValueError, match=r"`params` contain non-finite values"):
+        rolljax.fit(lambda p: jnp.sum(p**2), jnp.array([1.0, jnp.nan]))
+    with pytest.raises(FloatingPointError, match=r"fit stopped at step \d+: the loss or its gradient is not finite"):
+        rolljax.fit(lambda p: jnp.sum(jnp.log(p - 5.0)), jnp.array([6.0, 7.0]), optimizer=optax.sgd(10.0))
+    with pytest.raises(TypeError, match=r"`loss` must be callable"):
+        rolljax.fit(None, jnp.ones(2))
+    seen = []
+    res = rolljax.fit(lambda p: jnp.sum((p["x"] - 2.0) ** 2), {"x": jnp.zeros(3)}, optimizer=optax.adam(0.1),
+                      steps=2000, tol=1e-8, callback=lambda k, v, p: seen.append(k))
+    assert res.converged and seen and seen == sorted(seen)
+    np.testing.assert_allclose(res.params["x"], 2.0, atol=1e-8)
+    capped = rolljax.fit(lambda p: jnp.sum((p - 2.0) ** 2), jnp.zeros(2), optimizer=optax.sgd(1e-3), steps=15, chunk=4)
+    assert capped.steps == 15 and not capped.converged and capped.losses.shape == (16,)
