@@ -39,48 +39,35 @@ from rolljax import examples  # noqa: E402
 R_, V0 = 1.0, 0.5
 
 
-def omega_numpy(theta, u, R=R_, v0=V0):
-    """(b): eqs. (27)-(29), (32)-(34) and (16) by hand, vectorised NumPy; returns (N, 3)."""
-    c, s = np.cos(theta), np.sin(theta)
-    ch, sh = np.cos(0.5 * theta), np.sin(0.5 * theta)
+def omega_closed_form(xp, theta, u, R=R_, v0=V0):
+    """Eqs. (27)-(29), (32)-(34) and (16) by hand, for the array module ``xp``; returns (N, 3).
+
+    With ``xp = numpy`` this is (b), vectorised NumPy; with ``xp = jax.numpy`` under
+    ``jax.jit`` it is (c).
+    """
+    c, s = xp.cos(theta), xp.sin(theta)
+    ch, sh = xp.cos(0.5 * theta), xp.sin(0.5 * theta)
     q = 1.0 + ch * ch
-    sq = np.sqrt(q)
-    e1 = np.stack([-s, c, ch]) / sq
-    e3 = np.stack([c, s, np.zeros_like(c)])
-    e2 = np.stack([e3[1] * e1[2] - e3[2] * e1[1], e3[2] * e1[0] - e3[0] * e1[2], e3[0] * e1[1] - e3[1] * e1[0]])
+    sq = xp.sqrt(q)
+    e1 = xp.stack([-s, c, ch]) / sq
+    e3 = xp.stack([c, s, xp.zeros_like(c)])
+    e2 = xp.stack([e3[1] * e1[2] - e3[2] * e1[1], e3[2] * e1[0] - e3[0] * e1[2], e3[0] * e1[1] - e3[1] * e1[0]])
     kg = -sh / (2 * R * q * sq)
     kn = -1.0 / (R * q)
     tg = ch / (R * q)
     u2 = u * u + 1.0
     w = u2 + v0 * v0
-    sw = np.sqrt(w)
-    kgb = -v0 / (u2 * np.sqrt(u2) * sw)
+    sw = xp.sqrt(w)
+    kgb = -v0 / (u2 * xp.sqrt(u2) * sw)
     knb = -1.0 / (u2 * sw)
     tgb = -u * v0 / (u2 * w)
     wx, wy, wz = -(tgb - tg), knb - kn, -(kgb - kg)
     return (wx * e1 + wy * e2 + wz * e3).T
 
 
-def omega_jax(theta, u, R=R_, v0=V0):
-    """(c): the same closed form, in JAX."""
-    c, s = jnp.cos(theta), jnp.sin(theta)
-    ch, sh = jnp.cos(0.5 * theta), jnp.sin(0.5 * theta)
-    q = 1.0 + ch * ch
-    sq = jnp.sqrt(q)
-    e1 = jnp.stack([-s, c, ch]) / sq
-    e3 = jnp.stack([c, s, jnp.zeros_like(c)])
-    e2 = jnp.stack([e3[1] * e1[2] - e3[2] * e1[1], e3[2] * e1[0] - e3[0] * e1[2], e3[0] * e1[1] - e3[1] * e1[0]])
-    kg = -sh / (2 * R * q * sq)
-    kn = -1.0 / (R * q)
-    tg = ch / (R * q)
-    u2 = u * u + 1.0
-    w = u2 + v0 * v0
-    sw = jnp.sqrt(w)
-    kgb = -v0 / (u2 * jnp.sqrt(u2) * sw)
-    knb = -1.0 / (u2 * sw)
-    tgb = -u * v0 / (u2 * w)
-    wx, wy, wz = -(tgb - tg), knb - kn, -(kgb - kg)
-    return (wx * e1 + wy * e2 + wz * e3).T
+def omega_numpy(theta, u):
+    """(b)."""
+    return omega_closed_form(np, theta, u)
 
 
 CONTACT = examples.viviani_paraboloid(R_, V0)
@@ -91,7 +78,7 @@ def make_a():
 
 
 def make_c():
-    return jax.jit(lambda s: omega_jax(s[:, 0], s[:, 1]))
+    return jax.jit(lambda s: omega_closed_form(jnp, s[:, 0], s[:, 1]))
 
 
 def states(n, seed=0):
@@ -174,7 +161,7 @@ def roll_batched(duration, steps):
     return run
 
 
-def scipy_loop(R, v0, s0, duration, steps, rtol):
+def scipy_loop(R, v0, s0, duration, steps, rtol, method="RK45"):
     from scipy.integrate import solve_ivp
 
     t_eval = np.linspace(0.0, duration, steps + 1)
@@ -186,7 +173,7 @@ def scipy_loop(R, v0, s0, duration, steps, rtol):
             sg = 1.0 + 0.3 * np.sin(t)
             return [sg / (r * np.sqrt(1.0 + np.cos(0.5 * y[0]) ** 2)), sg / np.sqrt(1.0 + y[1] ** 2)]
 
-        sol = solve_ivp(rhs, (0.0, duration), s0[i], method="RK45", t_eval=t_eval, rtol=rtol, atol=rtol * 1e-2)
+        sol = solve_ivp(rhs, (0.0, duration), s0[i], method=method, t_eval=t_eval, rtol=rtol, atol=rtol * 1e-2)
         out[i] = sol.y.T
     return out
 
@@ -203,18 +190,27 @@ def bench_roll(n_contacts, steps, duration=3.0):
         lambda r, v, s: rolljax.roll(examples.viviani_paraboloid(r, v), s, sigma_fn, duration, steps, substeps=8).state
     ))(*args))
     err_ours = float(np.max(np.abs(ours - ref)))
-    # scipy at the loosest tolerance that is at least as accurate as rolljax (matching accuracy)
+    # scipy, for each of RK45 and DOP853, at the loosest tolerance that is at least as
+    # accurate as rolljax on a sample of the contacts; the faster of the two is reported.
     sub = slice(0, 20)
-    for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11):
-        err_sp = float(np.max(np.abs(scipy_loop(R[sub], v0[sub], s0[sub], duration, steps, rtol) - ref[sub])))
-        if err_sp <= err_ours:
-            break
+    best = None
+    for method in ("RK45", "DOP853"):
+        for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13):
+            err_sp = float(np.max(np.abs(scipy_loop(R[sub], v0[sub], s0[sub], duration, steps, rtol, method) - ref[sub])))
+            if err_sp <= err_ours:
+                break
+        t0 = time.perf_counter()
+        scipy_loop(R[sub], v0[sub], s0[sub], duration, steps, rtol, method)
+        t_sub = time.perf_counter() - t0
+        if best is None or t_sub < best[2]:
+            best = (method, rtol, t_sub)
+    method, rtol, _ = best
     t_ours = median_time(lambda: run(*args), 5)
     t0 = time.perf_counter()
-    sp = scipy_loop(R, v0, s0, duration, steps, rtol)
+    sp = scipy_loop(R, v0, s0, duration, steps, rtol, method)
     t_sp = time.perf_counter() - t0
     err_sp = float(np.max(np.abs(sp - ref)))
-    return dict(compile=compile_time, ours=t_ours, scipy=t_sp, rtol=rtol, err_ours=err_ours, err_scipy=err_sp)
+    return dict(compile=compile_time, ours=t_ours, scipy=t_sp, rtol=rtol, method=method, err_ours=err_ours, err_scipy=err_sp)
 
 
 def main(argv=None):
@@ -239,7 +235,7 @@ def main(argv=None):
     print(f"peak RSS of a fresh process evaluating (a) at N = {n:,}: {rss:.0f} MB (+{delta:.0f} MB for the call)")
     r = bench_roll(100 if args.quick else 1000, 1000)
     print(f"roll, {100 if args.quick else 1000} contacts x 1,000 steps: rolljax batched {r['ours']:.3f} s "
-          f"(compile {r['compile']:.1f} s, max state error {r['err_ours']:.1e}); scipy solve_ivp loop (RK45, "
+          f"(compile {r['compile']:.1f} s, max state error {r['err_ours']:.1e}); scipy solve_ivp loop ({r['method']}, "
           f"rtol {r['rtol']:.0e}) {r['scipy']:.2f} s (max error {r['err_scipy']:.1e}); ratio {r['scipy'] / r['ours']:.0f}x")
 
 
