@@ -181,4 +181,266 @@ fig.tight_layout(); fig.savefig("figures/01_viviani_bodies.png", dpi=100)
 """),
 ]
 
-NOTEBOOKS = {"01_paper_examples": NB01}
+
+NB02 = [
+    ("md", r"""
+# 02 · Darboux frames on the surface catalogue
+
+A curve on a surface carries the Darboux frame: e1 the unit tangent (red), e3 the unit surface
+normal (blue), e2 = e3 × e1 (green). rolljax computes it, and the invariants kg, kn, τg, by
+forward-mode autodiff of the curve and the normal; nothing is derived by hand. Every surface of
+`rolljax.surfaces` is a plain JAX function `surface(uv) -> (3,)`, every path `path(t) -> (2,)`.
+"""),
+    ("code", r"""
+import jax, jax.numpy as jnp, numpy as np
+import matplotlib.pyplot as plt
+jax.config.update("jax_enable_x64", True)
+import rolljax
+from rolljax import surfaces, paths, plot
+np.set_printoptions(precision=3, suppress=True)
+"""),
+    ("code", r"""
+catalogue = {
+    "sphere": (surfaces.sphere(1.0), (0.3, 2.8), (0, 2 * np.pi), paths.circle([1.5, 1.0], 0.6, rate=2 * np.pi)),
+    "cylinder": (surfaces.cylinder(1.0), (0, 2 * np.pi), (-1, 1), paths.line([0.0, -0.8], [2.5, 1.0])),
+    "cone": (surfaces.cone(0.5), (0, 2 * np.pi), (0.2, 2.0), paths.line([0.0, 0.4], [3.0, 0.9])),
+    "torus": (surfaces.torus(2.0, 0.7), (0, 2 * np.pi), (0, 2 * np.pi), paths.line([0.0, 0.0], [2.0, 3.0])),
+    "ellipsoid": (surfaces.ellipsoid(1.5, 1.0, 0.7), (0.3, 2.8), (0, 2 * np.pi), paths.line([0.5, 0.0], [1.5, 2.5])),
+    "saddle": (surfaces.paraboloid(0.8, -1.3), (-1, 1), (-1, 1), paths.circle([0.0, 0.0], 0.7, rate=2 * np.pi)),
+    "revolution": (surfaces.surface_of_revolution(lambda v: jnp.stack([1.2 + 0.4 * jnp.sin(2 * v), v])), (0, 2 * np.pi), (-1.5, 1.5), paths.line([0.0, -1.2], [2.0, 2.4])),
+    "graph": (surfaces.graph(lambda x, y: 0.4 * jnp.sin(2 * x) * jnp.cos(2 * y)), (-1, 1), (-1, 1), paths.bezier(jnp.array([[-0.9, -0.8], [-0.2, 1.2], [0.4, -1.0], [0.9, 0.7]]))),
+    "bezier patch": (surfaces.bezier_patch(jnp.array([[[0, 0, 0], [0, 1, 0.5], [0, 2, 0]], [[1, 0, 0.6], [1, 1, -0.6], [1, 2, 0.6]], [[2, 0, 0], [2, 1, 0.5], [2, 2, 0]]], float)), (0, 1), (0, 1), paths.line([0.1, 0.1], [0.8, 0.8])),
+}
+fig = plt.figure(figsize=(13, 12))
+for k, (name, (surf, ur, vr, path)) in enumerate(catalogue.items()):
+    ax = fig.add_subplot(3, 3, k + 1, projection="3d")
+    plot.surface_patch(ax, surf, ur, vr, n=30, color="tab:gray", alpha=0.25)
+    curve = rolljax.curve_on_surface(surf, path)
+    plot.curve_with_frames(ax, curve, jnp.linspace(0, 1, 100), n_frames=5, scale=0.35, color="k")
+    plot.set_equal_aspect(ax); ax.set_title(name)
+fig.suptitle("Darboux frames: e1 red (tangent), e2 green, e3 blue (normal S_u x S_v)")
+fig.tight_layout(); fig.savefig("figures/02_catalogue_frames.png", dpi=80)
+"""),
+    ("md", r"""
+## kg, kn and τg against arc length
+
+A toroidal spiral on the torus (R = 2, r = 0.7), outward normal. Arc length by
+`rolljax.arc_length` (Gauss-Legendre quadrature of |dM/dt|).
+"""),
+    ("code", r"""
+torus = surfaces.torus(2.0, 0.7)
+spiral = rolljax.curve_on_surface(torus, paths.line([0.0, 0.0], [1.0, 4.0]))
+ts = jnp.linspace(0.0, 2 * np.pi, 400)
+inv = jax.jit(jax.vmap(lambda t: rolljax.invariants(spiral, t)))(ts)
+s = jax.jit(jax.vmap(lambda t: rolljax.arc_length(spiral, 0.0, t)))(ts)
+fig, ax = plt.subplots(figsize=(8, 3.5))
+ax.plot(s, inv.kg, "tab:red", label="kg (geodesic curvature)")
+ax.plot(s, inv.kn, "tab:green", label="kn (normal curvature)")
+ax.plot(s, inv.tau_g, "tab:blue", label="τg (geodesic torsion)")
+ax.set_xlabel("arc length s"); ax.set_ylabel("1 / length"); ax.legend(fontsize=8)
+ax.set_title("Invariants along a toroidal spiral (u = t, v = 4t)")
+fig.tight_layout(); fig.savefig("figures/02_spiral_invariants.png", dpi=100)
+"""),
+    ("md", r"""
+## The identities, checked on screen
+
+For every curve above: the frame is orthonormal and right-handed; the Frenet curvature
+κ = |M' × M''| / |M'|³ equals √(kg² + kn²); Euler's formula kn = k1 cos²φ + k2 sin²φ and
+τg = (k2 − k1) sin φ cos φ hold with the principal curvatures and directions of
+`rolljax.surface_curvatures` (φ the angle from d1 to e1); and the Darboux equations (1),
+d e_i/ds = C e, hold for the frame's derivative taken by autodiff.
+"""),
+    ("code", r"""
+rows = []
+for name, (surf, ur, vr, path) in catalogue.items():
+    curve = rolljax.curve_on_surface(surf, path)
+    t = jnp.linspace(0.05, 0.95, 50)
+    frame = jax.vmap(lambda x: rolljax.darboux_frame(curve, x))(t)
+    inv = jax.vmap(lambda x: rolljax.invariants(curve, x))(t)
+    F = frame.matrix()
+    ortho = float(jnp.max(jnp.abs(jnp.einsum("nji,njk->nik", F, F) - jnp.eye(3))))
+    d1 = jax.vmap(jax.jacfwd(curve.point))(t); d2 = jax.vmap(jax.jacfwd(jax.jacfwd(curve.point)))(t)
+    kappa = jnp.linalg.norm(jnp.cross(d1, d2), axis=-1) / jnp.linalg.norm(d1, axis=-1) ** 3
+    frenet = float(jnp.max(jnp.abs(jnp.hypot(inv.kg, inv.kn) - kappa)))
+    curv = jax.vmap(lambda x: rolljax.surface_curvatures(surf, path(x)))(t)
+    c, sn = jnp.sum(frame.e1 * curv.d1, -1), jnp.sum(frame.e1 * curv.d2, -1)
+    euler = float(jnp.max(jnp.abs(inv.kn - (curv.k1 * c**2 + curv.k2 * sn**2))))
+    torsion = float(jnp.max(jnp.abs(inv.tau_g - (curv.k2 - curv.k1) * sn * c)))
+    dF = jax.vmap(jax.jacfwd(lambda x: rolljax.darboux_frame(curve, x)))(t)
+    sp = inv.speed[:, None]
+    darboux = float(jnp.max(jnp.abs(dF.e1 - sp * (inv.kg[:, None] * frame.e2 + inv.kn[:, None] * frame.e3))))
+    rows.append((name, ortho, frenet, euler, torsion, darboux))
+print(f"{'surface':14s} {'orthonorm.':>11s} {'Frenet':>11s} {'Euler kn':>11s} {'Euler τg':>11s} {'Darboux e1':>11s}")
+for r in rows:
+    print(f"{r[0]:14s} " + " ".join(f"{x:11.1e}" for x in r[1:]))
+"""),
+]
+
+NB03 = [
+    ("md", r"""
+# 03 · Rolling motion: B rolling on A
+
+`rolljax.roll` integrates the contact state (the no-slip pairing s = s' of the two curves) and
+poses B so that the Darboux frames coincide; omega is eq. (16). Here a ball of radius 0.4 rolls,
+spinning, on the outside of a torus (R = 2, r = 0.7): the contact curve on the torus is a spiral,
+the one on the ball a wavy line around its equator, so their geodesic curvatures differ and the
+ball spins about the common normal.
+"""),
+    ("code", r"""
+import jax, jax.numpy as jnp, numpy as np
+import matplotlib.pyplot as plt
+jax.config.update("jax_enable_x64", True)
+import rolljax
+from rolljax import examples, surfaces, plot
+
+contact = examples.sphere_on_torus()
+traj = rolljax.roll(contact, jnp.array([0.0, 0.0]), 1.0, duration=3.0, steps=300)
+err = rolljax.rolling_errors(contact, jnp.array([0.0, 0.0]), 1.0, duration=3.0, steps=300)
+print(f"B integrated from omega: max frame error {float(err.frame.max()):.1e}, max slip {float(err.slip.max()):.1e}")
+"""),
+    ("code", r"""
+torus, ball = surfaces.torus(2.0, 0.7), surfaces.sphere(0.4)
+fig = plt.figure(figsize=(12, 4.2))
+for k, i in enumerate((0, 100, 200, 300)):
+    ax = fig.add_subplot(1, 4, k + 1, projection="3d")
+    plot.bodies(ax, torus, ((-0.3, 1.6), (-0.5, 2.6)), ball, ((0.05, np.pi - 0.05), (0, 2 * np.pi)),
+                (traj.rotation[i], traj.translation[i]), n=20)
+    plot.curve_with_frames(ax, contact.fixed, traj.state[: i + 1, 0] if i else traj.state[:2, 0], color="tab:orange")
+    plot.curve_with_frames(ax, contact.moving, jnp.linspace(0, 2 * np.pi / 0.8, 120), pose=(traj.rotation[i], traj.translation[i]), color="tab:purple", linewidth=1)
+    ax.set_xlim(0.5, 2.9); ax.set_ylim(-0.4, 2.0); ax.set_zlim(-0.5, 1.9); ax.set_box_aspect((1, 1, 1))
+    ax.set_title(f"t = {float(traj.time[i]):.1f}"); ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z")
+fig.suptitle("Ball (blue) spin-rolling on a torus (grey): contact path on A (orange), curve L' on B (purple)")
+fig.tight_layout(); fig.savefig("figures/03_sphere_on_torus_frames.png", dpi=80)
+"""),
+    ("code", r"""
+plot.animate("figures/03_sphere_on_torus.gif", traj, torus, ((-0.3, 1.6), (-0.5, 2.6)), ball,
+             ((0.05, np.pi - 0.05), (0, 2 * np.pi)), contact=contact, every=10, fps=10, figsize=(4.5, 4.5),
+             limits=[(0.5, 2.9), (-0.4, 2.0), (-0.5, 1.9)], title="ball on torus,")
+"""),
+    ("md", r"""
+## omega, its roll and its spin
+
+`rolljax.angular_velocity_frame` gives omega's components along (e1, e2, e3) of the contact frame;
+`rolljax.roll_and_spin` splits omega into the tangential (roll) and normal (spin) parts.
+"""),
+    ("code", r"""
+w = jax.vmap(lambda s: rolljax.angular_velocity_frame(contact, s, 1.0))(traj.state)
+roll, spin = jax.vmap(lambda s: rolljax.roll_and_spin(contact, s, 1.0))(traj.state)
+fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+for i, (name, c) in enumerate((("ω_x (about e1)", "tab:red"), ("ω_y (about e2)", "tab:green"), ("ω_z (spin, e3)", "tab:blue"))):
+    axes[0].plot(traj.time, w[:, i], color=c, label=name)
+axes[0].set_xlabel("time t"); axes[0].set_ylabel("rad / time"); axes[0].legend(fontsize=8); axes[0].set_title("omega in the contact frame")
+axes[1].plot(traj.time, jnp.linalg.norm(roll, axis=-1), label="|roll| (tangential part)")
+axes[1].plot(traj.time, jnp.linalg.norm(spin, axis=-1), label="|spin| (normal part)")
+axes[1].plot(traj.time, jnp.linalg.norm(traj.omega, axis=-1), "k--", lw=0.8, label="|omega|")
+axes[1].set_xlabel("time t"); axes[1].legend(fontsize=8); axes[1].set_title("roll and spin")
+fig.tight_layout(); fig.savefig("figures/03_omega_parts.png", dpi=100)
+"""),
+    ("md", r"""
+The same for the paper's example B (Sec. V-B) with σ = 1 + 0.3 sin t: the rolling speed varies,
+and omega scales with it.
+"""),
+    ("code", r"""
+viviani = examples.viviani_paraboloid(1.0, 0.5)
+tb = rolljax.roll(viviani, jnp.array([0.3, 0.2]), lambda t: 1 + 0.3 * jnp.sin(t), duration=3.0, steps=300)
+wb = jax.vmap(lambda s, g: rolljax.angular_velocity_frame(viviani, s, g))(tb.state, tb.sigma)
+fig, ax = plt.subplots(figsize=(6, 3.3))
+for i, c in enumerate(("tab:red", "tab:green", "tab:blue")):
+    ax.plot(tb.time, wb[:, i], color=c, label=["ω_x", "ω_y", "ω_z (spin)"][i])
+ax.plot(tb.time, tb.sigma, "k:", label="σ")
+ax.set_xlabel("time t"); ax.legend(fontsize=8); ax.set_title("Example B: omega with σ = 1 + 0.3 sin t")
+fig.tight_layout(); fig.savefig("figures/03_viviani_omega.png", dpi=100)
+"""),
+]
+
+NB06 = [
+    ("md", r"""
+# 06 · Batching: a million contact states in one call
+
+Every rolljax function takes one contact state; `jax.vmap` makes it a batch and `jax.jit` compiles
+the batch into a few loop fusions. Shape parameters batch the same way, by building the contact
+inside the mapped function.
+"""),
+    ("code", r"""
+import time
+import jax, jax.numpy as jnp, numpy as np
+jax.config.update("jax_enable_x64", True)
+import rolljax
+from rolljax import examples
+
+contact = examples.viviani_paraboloid(1.0, 0.5)
+omega = jax.jit(jax.vmap(lambda s: rolljax.angular_velocity(contact, s, 1.0)))
+states = jnp.asarray(np.random.default_rng(0).uniform([-6.0, -2.0], [6.0, 2.0], (1_000_000, 2)))
+t0 = time.perf_counter(); w = omega(states).block_until_ready(); t1 = time.perf_counter()
+w = omega(states).block_until_ready(); t2 = time.perf_counter()
+print(f"1,000,000 states: first call (with compilation) {t1 - t0:.2f} s, then {t2 - t1:.3f} s "
+      f"({(t2 - t1) / 1e6 * 1e9:.0f} ns per state); result {w.shape}")
+"""),
+    ("md", r"""
+Against the closed form of the paper, (29), (34) and (16), transcribed directly and jitted, on the
+same states. (`benchmarks/bench_batch.py` measures against a closed form tuned by hand, with fewer
+powers and divisions, and against NumPy, with interleaved repeats: its table is below.)
+"""),
+    ("code", r"""
+def closed_form(s, R=1.0, v0=0.5):
+    th, u = s[:, 0], s[:, 1]
+    c, sn, ch, sh = jnp.cos(th), jnp.sin(th), jnp.cos(th / 2), jnp.sin(th / 2)
+    q = 1 + ch**2
+    e1 = jnp.stack([-sn, c, ch]) / jnp.sqrt(q); e3 = jnp.stack([c, sn, 0 * c]); e2 = jnp.cross(e3, e1, axis=0)
+    kg, kn, tg = -sh / (2 * R * q**1.5), -1 / (R * q), ch / (R * q)
+    w2 = u**2 + v0**2 + 1
+    kgb, knb, tgb = -v0 / ((u**2 + 1) ** 1.5 * jnp.sqrt(w2)), -1 / ((u**2 + 1) * jnp.sqrt(w2)), -u * v0 / ((u**2 + 1) * w2)
+    return ((tg - tgb) * e1 + (knb - kn) * e2 + (kg - kgb) * e3).T
+
+cf = jax.jit(closed_form)
+print("max |autodiff - closed form| =", float(jnp.max(jnp.abs(cf(states) - w))))
+ta, tc = [], []
+for _ in range(5):
+    t0 = time.perf_counter(); omega(states).block_until_ready(); ta.append(time.perf_counter() - t0)
+    t0 = time.perf_counter(); cf(states).block_until_ready(); tc.append(time.perf_counter() - t0)
+print(f"rolljax / hand-written closed form: {np.median(ta) / np.median(tc):.2f}x")
+"""),
+    ("md", r"""
+## Several batch axes: contacts with different shapes
+
+A grid of 4 radii × 3 offsets v0, each at 10,000 states, in one jitted call of nested `vmap`s:
+"""),
+    ("code", r"""
+def omega_of(R, v0, s):
+    return rolljax.angular_velocity(examples.viviani_paraboloid(R, v0), s, 1.0)
+
+grid = jax.jit(jax.vmap(jax.vmap(jax.vmap(omega_of, (None, None, 0)), (None, 0, None)), (0, None, None)))
+out = grid(jnp.linspace(0.8, 1.5, 4), jnp.array([0.0, 0.5, 1.0]), states[:10_000])
+print(out.shape, "max |omega| per (R, v0):\n", np.asarray(jnp.max(jnp.linalg.norm(out, axis=-1), axis=-1)).round(3))
+"""),
+    ("md", r"""
+## A thousand contacts rolled at once
+
+`rolljax.roll` is a `lax.scan`; `vmap` over contacts rolls all of them in one compiled loop.
+"""),
+    ("code", r"""
+rng = np.random.default_rng(1)
+R, v0, s0 = (jnp.asarray(x) for x in (rng.uniform(0.8, 1.5, 1000), rng.uniform(0, 1, 1000), rng.uniform([0, -1], [1, 1], (1000, 2))))
+roll_all = jax.jit(jax.vmap(lambda r, v, s: rolljax.roll(examples.viviani_paraboloid(r, v), s, lambda t: 1 + 0.3 * jnp.sin(t), 3.0, 1000).state))
+roll_all(R, v0, s0).block_until_ready()
+t0 = time.perf_counter(); final = roll_all(R, v0, s0).block_until_ready(); dt = time.perf_counter() - t0
+print(f"1,000 contacts x 1,000 RK4 steps: {dt:.3f} s ({dt / 1e6 * 1e9:.0f} ns per contact-step)")
+"""),
+    ("md", r"""
+## The benchmark table
+
+From `benchmarks/README.md` (measured by `benchmarks/bench_batch.py`; ratios are what matters on a
+shared machine). On several devices the same calls run sharded over a 1-D mesh: see
+`docs/batching.md`.
+"""),
+    ("code", r"""
+import pathlib
+from IPython.display import Markdown
+text = pathlib.Path("../benchmarks/README.md").read_text()
+start = text.index("## Batched evaluation")
+end = text.find("\n## ", start + 5)
+Markdown(text[start:end if end > 0 else None])
+"""),
+]
+
+NOTEBOOKS = {"01_paper_examples": NB01, "02_darboux_frames": NB02, "03_rolling_motion": NB03, "06_batching": NB06}

@@ -92,3 +92,72 @@ def set_equal_aspect(ax) -> None:
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     ax.set_zlabel("z")
+
+
+def bodies(ax, fixed_surface: Callable, fixed_range: tuple[Sequence[float], Sequence[float]], moving_surface: Callable,
+           moving_range: tuple[Sequence[float], Sequence[float]], pose: tuple[Any, Any], n: int = 24,
+           fixed_color: str = "tab:gray", moving_color: str = "tab:blue", alpha: float = 0.35):
+    """Draw body A's surface patch and body B's patch moved by ``pose`` (``x_A = R x_B + T``).
+
+    ``*_range`` are ``(u_range, v_range)`` parameter boxes.  Returns the two artists.
+    """
+    a = surface_patch(ax, fixed_surface, *fixed_range, n=n, color=fixed_color, alpha=alpha)
+    b = surface_patch(ax, moving_surface, *moving_range, n=n, pose=pose, color=moving_color, alpha=alpha)
+    return a, b
+
+
+def animate(path: str, trajectory, fixed_surface: Callable, fixed_range, moving_surface: Callable, moving_range,
+            contact=None, every: int = 1, fps: int = 15, figsize: tuple[float, float] = (6.0, 5.0),
+            limits: Sequence[Sequence[float]] | None = None, title: str = "") -> str:
+    """Write an animation (GIF via Pillow, or MP4 if ``path`` ends in ``.mp4`` and ffmpeg exists)
+    of B rolling on A along ``trajectory`` (a :class:`~rolljax.Trajectory` or anything with
+    ``rotation``, ``translation`` and ``time`` fields).
+
+    Args:
+        path: output file.
+        trajectory: the motion; frames are taken every ``every`` samples.
+        fixed_surface, fixed_range: A and its ``(u_range, v_range)`` patch.
+        moving_surface, moving_range: B (in B's coordinates) and its patch.
+        contact: optional :class:`~rolljax.Contact`; its fixed curve (traced so far)
+            is drawn with the contact point.
+        limits: optional ``[(xmin, xmax), (ymin, ymax), (zmin, zmax)]``.
+
+    Returns:
+        ``path``.
+    """
+    matplotlib, plt = _mpl()
+    from matplotlib import animation
+
+    idx = np.arange(0, len(np.asarray(trajectory.time)), every)
+    fig, ax = figure_3d(figsize)
+    states = None if contact is None else np.asarray(trajectory.state)
+    trace = None
+    if contact is not None:
+        trace = np.asarray(jax.jit(jax.vmap(lambda t: frame_and_invariants(contact.fixed, t)[0].point))(jnp.asarray(states[:, 0])))
+
+    def draw(k):
+        ax.cla()
+        i = idx[k]
+        pose = (trajectory.rotation[i], trajectory.translation[i])
+        bodies(ax, fixed_surface, fixed_range, moving_surface, moving_range, pose, n=16)
+        if trace is not None:
+            ax.plot(trace[: i + 1, 0], trace[: i + 1, 1], trace[: i + 1, 2], color="tab:orange", lw=2)
+            ax.scatter(*trace[i], color="k", s=12)
+        if limits is not None:
+            ax.set_xlim3d(*limits[0])
+            ax.set_ylim3d(*limits[1])
+            ax.set_zlim3d(*limits[2])
+            ax.set_box_aspect((1, 1, 1))
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+        ax.set_zlabel("z")
+        ax.set_title(f"{title} t = {float(np.asarray(trajectory.time)[i]):.2f}")
+        return []
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    if path.endswith(".mp4"):
+        anim.save(path, writer=animation.FFMpegWriter(fps=fps))
+    else:
+        anim.save(path, writer=animation.PillowWriter(fps=fps))
+    plt.close(fig)
+    return path
