@@ -33,3 +33,16 @@ def test_animation_gif(tmp_path):
                         surfaces.sphere(0.4), ((0.3, 2.8), (-3, 3)), contact=contact, every=2, figsize=(3, 3))
     data = (tmp_path / "roll.gif").read_bytes()
     assert path.endswith("roll.gif") and data[:6] in (b"GIF89a", b"GIF87a") and len(data) > 5_000
+
+
+def test_readme_figure_script(tmp_path):
+    import importlib.util
+    import pathlib
+
+    script = pathlib.Path(__file__).resolve().parents[1] / "docs" / "make_figure.py"
+    spec = importlib.util.spec_from_file_location("make_figure", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out = module.main(str(tmp_path / "figure.png"))
+    assert (tmp_path / "figure.png").stat().st_size > 20_000 and out.endswith("figure.png")
+    assert (script.parent / "rolljax.png").exists()  # the committed copy the README shows
