@@ -400,6 +400,25 @@ for _ in range(5):
     t0 = time.perf_counter(); cf(states).block_until_ready(); tc.append(time.perf_counter() - t0)
 print(f"rolljax / hand-written closed form: {np.median(ta) / np.median(tc):.2f}x")
 """),
+    ("code", r"""
+import matplotlib.pyplot as plt
+sizes = [1_000, 10_000, 100_000, 1_000_000]
+per_state = {"rolljax (autodiff)": [], "closed form (jit)": []}
+for n in sizes:
+    s = states[:n]
+    for name, f in (("rolljax (autodiff)", omega), ("closed form (jit)", cf)):
+        f(s).block_until_ready()
+        ts = []
+        for _ in range(5):
+            t0 = time.perf_counter(); f(s).block_until_ready(); ts.append(time.perf_counter() - t0)
+        per_state[name].append(np.median(ts) / n * 1e9)
+fig, ax = plt.subplots(figsize=(5.5, 3.5))
+for name, v in per_state.items():
+    ax.loglog(sizes, v, "o-", label=name)
+ax.set_xlabel("number of contact states N"); ax.set_ylabel("ns per state"); ax.legend()
+ax.set_title("omega of example B, float64, one jitted vmap call")
+fig.tight_layout(); fig.savefig("figures/06_scaling.png", dpi=100)
+"""),
     ("md", r"""
 ## Several batch axes: contacts with different shapes
 
@@ -436,7 +455,8 @@ shared machine). On several devices the same calls run sharded over a 1-D mesh: 
     ("code", r"""
 import pathlib
 from IPython.display import Markdown
-text = pathlib.Path("../benchmarks/README.md").read_text()
+# the repository's benchmarks/README.md, next to the rolljax package of a source checkout
+text = (pathlib.Path(rolljax.__file__).resolve().parents[1] / "benchmarks" / "README.md").read_text()
 start = text.index("## Batched evaluation")
 end = text.find("\n## ", start + 5)
 Markdown(text[start:end if end > 0 else None])
