@@ -50,6 +50,9 @@ from ._motion import Trajectory as Trajectory
 from ._motion import RollingErrors as RollingErrors
 from ._motion import roll as roll
 from ._motion import rolling_errors as rolling_errors
+from ._partner import hermite_path as hermite_path
+from ._partner import partner_curve as partner_curve
+from ._partner import partner_rates as partner_rates
 
 try:
     __version__ = version("rolljax")

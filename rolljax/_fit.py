@@ -1,8 +1,9 @@
 r"""Minimise a loss over a parameter pytree with optax, in jitted chunks of steps.
 
-``fit(loss, params)`` runs optax's L-BFGS with its zoom line search (the default,
-which converges to float64 precision on the smooth least-squares problems of
-contact-path design) or any other optax optimizer.  The steps run inside
+``fit(loss, params)`` runs optax's L-BFGS with a backtracking (Armijo) line search
+(the default, :func:`default_optimizer`, which converges to float64 precision on
+the smooth least-squares problems of contact-path design) or any other optax
+optimizer.  The steps run inside
 ``jax.lax.scan`` in chunks of ``chunk`` steps; between chunks, Python checks the
 loss and gradient for non-finite values (and raises rather than return NaN
 parameters), stops on convergence, and calls the optional progress ``callback``.
@@ -52,6 +53,18 @@ def _tree_norm(tree: PyTree) -> Array:
     return jnp.sqrt(sum(jnp.sum(jnp.square(x)) for x in jax.tree.leaves(tree)))
 
 
+def default_optimizer() -> optax.GradientTransformationExtraArgs:
+    """L-BFGS with a backtracking line search (up to 30 halvings), ``fit``'s default.
+
+    Why not optax's default zoom line search: it traces the loss's value and gradient
+    at more call sites, and compiling them dominates when the loss integrates a motion.
+    Measured on 2 busy cores: the issue-6 recovery fit took 7.8 s with zoom and 5.4 s
+    with backtracking (13 and 14 steps, both to 1e-12), and the torus design example
+    33 s against 11 s.
+    """
+    return optax.lbfgs(linesearch=optax.scale_by_backtracking_linesearch(max_backtracking_steps=30, store_grad=True))
+
+
 def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: Optional[optax.GradientTransformation] = None,
         steps: int = 200, tol: float = 1e-10, callback: Optional[Callable[[int, float, PyTree], None]] = None,
         chunk: int = 10) -> FitResult:
@@ -61,8 +74,8 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: Optional[opt
         loss: ``loss(params) -> ()``, a pure JAX function of the parameter pytree
             (it is jitted and differentiated with ``jax.value_and_grad``).
         params: the starting parameters, a pytree of float arrays.
-        optimizer: an optax optimizer; default ``optax.lbfgs()`` (L-BFGS with a
-            zoom line search).  Optimizers that use the loss value (line searches)
+        optimizer: an optax optimizer; default :func:`default_optimizer` (L-BFGS
+            with a backtracking line search).  Optimizers that use the loss value (line searches)
             get ``value``, ``grad`` and ``value_fn`` passed to ``update``.
         steps: the maximum number of optimizer steps.
         tol: stop when the gradient's global l2 norm is at most ``tol``.
@@ -101,16 +114,23 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: Optional[opt
     for value, name in ((steps, "steps"), (chunk, "chunk")):
         if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
             raise ValueError(f"`{name}` must be a Python int >= 1, got {value!r}.")
-    optimizer = optax.lbfgs() if optimizer is None else optimizer
+    optimizer = default_optimizer() if optimizer is None else optimizer
     value_and_grad = optax.value_and_grad_from_state(loss)
     uses_state = True
+
+    def init_state(p: PyTree) -> PyTree:
+        # optax.lbfgs().init returns weakly typed scalars that its update returns strongly
+        # typed; without this the jitted chunk compiled twice (5-11 s more per fit measured
+        # on the design examples).
+        return jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.asarray(x).dtype), optimizer.init(p))
+
     try:
-        state = optimizer.init(params)
+        state = init_state(params)
         jax.eval_shape(lambda p, s: value_and_grad(p, state=s), params, state)
     except (KeyError, ValueError, TypeError):
         uses_state = False  # the optimizer keeps no value/grad in its state: plain value_and_grad
         value_and_grad = jax.value_and_grad(loss)
-        state = optimizer.init(params)
+        state = init_state(params)
 
     def one_step(carry, index):
         p, s, done, remaining = carry

@@ -651,6 +651,33 @@ def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool) -> None:
     )
 
 
+def _along_problem(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
+                   spin: Spin, fixed_orientation: int, moving_orientation: int
+                   ) -> tuple[int, int, Callable[[Array], Array], Callable]:
+    """The checked orientations, path and right-hand side of :func:`roll_along`.
+
+    Returns ``(fixed_orientation, moving_orientation, path, evaluate)``: ``path(t)``
+    is ``fixed_path`` with its output checked, and ``evaluate(t, y)`` gives
+    ``(rates, A's local geometry, B's local geometry)`` at time ``t`` and state
+    ``y = (uv_moving, angle)``.  Shared with :func:`rolljax.partner_curve`, which
+    differentiates the same right-hand side along the motion.
+    """
+    oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+    _checks.check_callable(fixed_path, "fixed_path")
+    spin_fn = _time_function(spin, "spin", ())
+
+    def path(t: Array) -> Array:
+        return _checks.check_output_shape(fixed_path(t), (2,), "fixed_path(t)").astype(t.dtype)
+
+    def evaluate(t: Array, y: Array) -> tuple[_Rates, _Local, _Local]:
+        uv_a, d_uv_a = jax.jvp(path, (t,), (jnp.ones_like(t),))
+        ga = _local(fixed_surface, uv_a, oa, "fixed_surface")
+        gb = _local(moving_surface, y[0:2], ob, "moving_surface")
+        return _along_rates(ga, gb, y[2], d_uv_a, spin_fn(t)), ga, gb
+
+    return oa, ob, path, evaluate
+
+
 def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
                uv_moving0: Array, angle0: Array, duration: float | Array, steps: int, *, spin: Spin = 0.0,
                fixed_orientation: int = 1, moving_orientation: int = -1, substeps: int = 1) -> ForwardTrajectory:
@@ -686,7 +713,8 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
 
     Returns:
         A :class:`ForwardTrajectory`: ``uv_moving`` is B's partner path (its rates
-        ``uv_moving_rate`` give a cubic Hermite interpolant), ``uv_fixed`` the given
+        ``uv_moving_rate`` give a cubic Hermite interpolant; :func:`rolljax.partner_curve`
+        makes it a smooth curve whose curvature is accurate too), ``uv_fixed`` the given
         path sampled, ``omega`` the angular velocity the motion needs.
 
     Raises:
@@ -701,22 +729,12 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
         >>> [round(float(x), 5) + 0.0 for x in traj.omega[-1]]  # pure rolling along +x: omega = +y / r
         [0.0, 1.0, 0.0]
     """
-    oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
-    _checks.check_callable(fixed_path, "fixed_path")
+    oa, ob, path, evaluate = _along_problem(fixed_surface, fixed_path, moving_surface, spin, fixed_orientation,
+                                            moving_orientation)
     _check_steps(steps, substeps)
     uv_b0 = _checks.check_array_shape(uv_moving0, "uv_moving0", (2,))
     angle0 = _checks.as_float_scalar(angle0, "angle0")
     dtype = jnp.result_type(uv_b0, angle0)
-    spin_fn = _time_function(spin, "spin", ())
-
-    def path(t: Array) -> Array:
-        return _checks.check_output_shape(fixed_path(t), (2,), "fixed_path(t)").astype(t.dtype)
-
-    def evaluate(t: Array, y: Array) -> tuple[_Rates, _Local, _Local]:
-        uv_a, d_uv_a = jax.jvp(path, (t,), (jnp.ones_like(t),))
-        ga = _local(fixed_surface, uv_a, oa, "fixed_surface")
-        gb = _local(moving_surface, y[0:2], ob, "moving_surface")
-        return _along_rates(ga, gb, y[2], d_uv_a, spin_fn(t)), ga, gb
 
     def run(y0: Array, duration: Array) -> ForwardTrajectory:
         times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,

@@ -142,3 +142,43 @@ def smoothness(control_points: Array) -> Array:
 def length(curve: Curve, t0: float | Array, t1: float | Array) -> Array:
     r"""The arc length of ``curve`` from ``t0`` to ``t1`` (a regulariser favouring short paths)."""
     return arc_length(curve, t0, t1)
+
+
+def net_rotation(trajectory, target: Array) -> Array:
+    r"""Squared angle between B's net rotation over a motion and a target rotation.
+
+    .. math:: \theta^2,\qquad R_t^\top R(T) R(0)^\top = \exp(\theta [a]_\times),
+
+    with :math:`R(0)` and :math:`R(T)` B's first and last orientation
+    (``trajectory.rotation[0]`` and ``[-1]``, ``x_A = R x_B + T``) and :math:`R_t`
+    the ``target``, both in A's coordinates; computed by :func:`orientation_error`.
+    It measures how B turned, whatever its starting orientation: for a ball rolled
+    without spin around a closed loop on a plane, :math:`R(T)R(0)^\top` is a rotation
+    about the plane's normal by the area the ball's contact loop encloses on the
+    unit sphere (Gauss-Bonnet), the plate-ball problem.
+
+    Args:
+        trajectory: anything with a ``rotation`` field of shape ``(n, 3, 3)``:
+            a :class:`~rolljax.ForwardTrajectory` (:func:`rolljax.roll_along`,
+            :func:`rolljax.roll_forward`) or a :class:`~rolljax.Trajectory`.
+        target: ``(3, 3)``, the wanted net rotation :math:`R(T) R(0)^\top`.
+
+    Returns:
+        A scalar; differentiable through the motion (``jax.grad`` through
+        ``roll_along`` in the design examples).
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces, paths, losses
+        >>> traj = rolljax.roll_along(surfaces.plane(), paths.line([0.0, 0.0], [1.0, 0.0]), surfaces.sphere(1.0),
+        ...                           jnp.array([jnp.pi / 2, 0.0]), jnp.pi / 2, duration=0.5, steps=10)
+        >>> round(float(losses.net_rotation(traj, jnp.eye(3))), 5)  # rolled 0.5 along x: turned by 0.5 rad
+        0.25
+    """
+    rotation = getattr(trajectory, "rotation", None)
+    if rotation is None or jnp.ndim(rotation) != 3 or jnp.shape(rotation)[1:] != (3, 3):
+        raise TypeError(
+            "`trajectory` must have a `rotation` field of shape (n, 3, 3), such as the rolljax.ForwardTrajectory "
+            f"of rolljax.roll_along or the rolljax.Trajectory of rolljax.roll; got {type(trajectory).__name__}."
+        )
+    return orientation_error(rotation[-1] @ rotation[0].T, target)
