@@ -46,12 +46,16 @@ def _python_blocks(text):
 
 def test_readme_python_blocks_run():
     blocks = _python_blocks((ROOT / "README.md").read_text())
-    assert len(blocks) >= 2
+    assert len(blocks) >= 3
+    spaces = []
     for block in blocks:
         namespace = {}
         exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
-    # the ten-line example asserts its own no-slip check; make sure it ran to the end
-    assert np.asarray(namespace["w_grid"]).shape == (3, 1000, 3)
+        spaces.append(namespace)
+    # the blocks assert their own checks (no slip, recovered parameters); make sure they ran to the end
+    assert float(spaces[0]["errors"].slip.max()) < 1e-9
+    assert np.asarray(spaces[1]["w_grid"]).shape == (3, 1000, 3)
+    assert spaces[2]["result"].converged
 
 
 def test_readme_commands():
