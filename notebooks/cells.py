@@ -463,4 +463,131 @@ Markdown(text[start:end if end > 0 else None])
 """),
 ]
 
-NOTEBOOKS = {"01_paper_examples": NB01, "02_darboux_frames": NB02, "03_rolling_motion": NB03, "06_batching": NB06}
+
+NB05 = [
+    ("md", r"""
+# 05 · Contact-path design with optax
+
+A loss is a pure JAX function of a parameter pytree; `jax.grad` goes through the Darboux invariants,
+the arc-length pairing and the rolling motion, and `rolljax.fit` minimises it with optax (L-BFGS with
+a backtracking line search by default).
+
+## 1. Recover the shape from omega
+
+Sample B's angular velocity (16) at 50 stations of equal arc length s ∈ [0, 3] along the paper's
+example B, made with (R, v0) = (1.3, 0.7), and fit (R, v0) from (1.0, 0.2).
+"""),
+    ("code", r"""
+import time
+import jax, jax.numpy as jnp, numpy as np
+import matplotlib.pyplot as plt
+jax.config.update("jax_enable_x64", True)
+import rolljax
+from rolljax import examples, losses, paths, surfaces
+
+s = jnp.linspace(0.0, 3.0, 50)
+start = jnp.array([0.3, 0.2])
+
+def kinematics(p):
+    contact = examples.viviani_paraboloid(p[0], p[1])
+    return losses.kinematics_at(contact, rolljax.paired_states(contact, start, s))
+
+target = kinematics(jnp.array([1.3, 0.7])).omega
+history = []
+t0 = time.perf_counter()
+res = rolljax.fit(lambda p: losses.omega_tracking(kinematics(p), target), jnp.array([1.0, 0.2]), tol=1e-12,
+                  callback=lambda k, loss, p: history.append((k, np.asarray(p))), chunk=1)
+print(f"{res.steps} steps, {time.perf_counter() - t0:.1f} s, converged: {res.converged}")
+print("fitted (R, v0) =", np.asarray(res.params), " relative error", np.abs(np.asarray(res.params) / [1.3, 0.7] - 1))
+"""),
+    ("code", r"""
+fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+axes[0].semilogy(res.losses, "o-")
+axes[0].set_xlabel("L-BFGS step"); axes[0].set_ylabel("mean |omega - target|^2"); axes[0].set_title("loss")
+ps = np.array([np.asarray([1.0, 0.2])] + [p for _, p in history])
+axes[1].plot(ps[:, 0], ps[:, 1], "o-", label="iterates")
+axes[1].plot([1.3], [0.7], "r*", ms=14, label="true (1.3, 0.7)")
+axes[1].set_xlabel("R"); axes[1].set_ylabel("v0"); axes[1].legend(); axes[1].set_title("parameters")
+fig.tight_layout(); fig.savefig("figures/05_recovery.png", dpi=100)
+"""),
+    ("md", r"""
+## 2. Reorient a ball by rolling it without spin (the plate-ball problem)
+
+A ball of radius 1 rolls without slipping and without spin on a plane. Find a closed loop on the
+plane (start = end = the origin) after which the ball is turned by 90° about the vertical.
+Only the plane path is a parameter (a degree-7 Bezier loop, 6 free control points); the ball's path is
+*constructed* by `rolljax.roll_along(..., spin=0.0)` (kg' = kg, Corollary 1). By Gauss-Bonnet the turn
+equals the area the ball's contact loop encloses on the unit sphere, so a circle of area π/2 is the
+initial guess.
+"""),
+    ("code", r"""
+from math import comb
+plane, ball = surfaces.plane(), surfaces.sphere(1.0)
+uv_ball0, angle0 = jnp.array([1.3, 0.0]), jnp.pi / 2     # start the ball's contact away from its chart's poles
+c, sn = np.cos(np.pi / 2), np.sin(np.pi / 2)
+R_target = jnp.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
+
+def loop(interior):
+    zero = jnp.zeros(2)
+    return paths.bezier(paths.with_ends(zero, interior, zero))
+
+def loss(interior):
+    traj = rolljax.roll_along(plane, loop(interior), ball, uv_ball0, angle0, 1.0, 100)
+    return losses.net_rotation(traj, R_target)
+
+# initial guess: least-squares Bezier fit of the clockwise circle of area pi/2 through the origin
+t = np.linspace(0, 1, 64); rho = np.sqrt(0.5)
+circle = np.stack([rho * np.sin(2 * np.pi * t), rho * (np.cos(2 * np.pi * t) - 1)], -1)
+basis = np.stack([comb(7, i) * t**i * (1 - t) ** (7 - i) for i in range(8)], -1)
+interior0 = jnp.asarray(np.linalg.lstsq(basis[:, 1:-1], circle, rcond=None)[0])
+
+t0 = time.perf_counter()
+fitted = rolljax.fit(loss, interior0, tol=1e-12)
+print(f"{fitted.steps} steps, {time.perf_counter() - t0:.1f} s; orientation error "
+      f"{np.sqrt(float(fitted.losses[0])):.3f} rad -> {np.sqrt(float(fitted.losses[-1])):.1e} rad")
+"""),
+    ("md", r"""
+### Check it independently
+
+Build the contact from the fitted plane loop and the ball's partner path (`rolljax.partner_curve`, a
+quintic Hermite curve with accurate curvature), roll it with `rolljax.roll` (eq. 16 along the
+Darboux frames), and measure the spin, the closure and the final orientation.
+"""),
+    ("code", r"""
+path = loop(fitted.params)
+along = rolljax.roll_along(plane, path, ball, uv_ball0, angle0, 1.0, 400, substeps=2)
+partner = rolljax.partner_curve(plane, path, ball, along)
+fixed = rolljax.curve_on_surface(plane, path)
+contact = rolljax.Contact(fixed, partner)
+speed = lambda t: rolljax.invariants(fixed, t).speed          # roll at the plane path's own speed: state = (t, t)
+traj = rolljax.roll(contact, jnp.zeros(2), speed, 1.0, 1600)
+w = jax.vmap(lambda st, g: rolljax.angular_velocity_frame(contact, st, g))(traj.state, traj.sigma)
+spin_ratio = jnp.abs(w[:, 2]) / jnp.linalg.norm(w, axis=1)
+print(f"max |spin| / |omega| = {float(spin_ratio.max()):.1e}")
+print(f"orientation error    = {float(jnp.sqrt(losses.net_rotation(traj, R_target))):.1e} rad")
+pa = jax.vmap(fixed.point)(traj.state[:, 0]); pb = jax.vmap(partner.point)(traj.state[:, 1])
+print(f"closure on the plane = {float(jnp.linalg.norm(pa[-1] - pa[0])):.1e}, on the ball = {float(jnp.linalg.norm(pb[-1] - pb[0])):.1e}")
+"""),
+    ("code", r"""
+fig = plt.figure(figsize=(11, 4.8))
+ax = fig.add_subplot(1, 2, 1)
+ts = jnp.linspace(0, 1, 300)
+for params, style, label in ((interior0, dict(color="gray", ls="--"), "initial guess"), (fitted.params, dict(color="tab:orange", lw=2), "fitted loop")):
+    xy = jax.vmap(loop(params))(ts); ax.plot(xy[:, 0], xy[:, 1], label=label, **style)
+ax.plot([0], [0], "ks", label="start = end"); ax.set_aspect("equal"); ax.set_xlabel("x"); ax.set_ylabel("y")
+ax.legend(fontsize=8); ax.set_title("A: the contact loop on the plane")
+ax = fig.add_subplot(1, 2, 2, projection="3d")
+from rolljax import plot
+plot.surface_patch(ax, ball, (0.0, np.pi), (0.0, 2 * np.pi), n=30, color="tab:gray", alpha=0.2)
+ax.plot(pb[:, 0], pb[:, 1], pb[:, 2], color="tab:blue", lw=2, label="partner path on the ball (spin-free)")
+plot.set_equal_aspect(ax); ax.legend(fontsize=8); ax.set_title("B: the ball, its contact loop")
+ax.view_init(elev=10, azim=-40)
+fig.tight_layout(); fig.savefig("figures/05_plate_ball.png", dpi=100)
+
+fig, ax = plt.subplots(figsize=(5, 3.3))
+ax.semilogy(np.sqrt(np.asarray(fitted.losses)), "o-"); ax.set_xlabel("L-BFGS step"); ax.set_ylabel("orientation error [rad]")
+ax.set_title("plate-ball fit"); fig.tight_layout(); fig.savefig("figures/05_plate_ball_loss.png", dpi=100)
+"""),
+]
+
+NOTEBOOKS = {"01_paper_examples": NB01, "02_darboux_frames": NB02, "03_rolling_motion": NB03, "05_path_design": NB05, "06_batching": NB06}
