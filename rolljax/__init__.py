@@ -53,6 +53,9 @@ from ._motion import rolling_errors as rolling_errors
 from ._partner import hermite_path as hermite_path
 from ._partner import partner_curve as partner_curve
 from ._partner import partner_rates as partner_rates
+from ._taylor import MotionDerivatives as MotionDerivatives
+from ._taylor import motion_derivatives as motion_derivatives
+from ._taylor import point_derivatives as point_derivatives
 
 try:
     __version__ = version("rolljax")

@@ -1,0 +1,208 @@
+"""Any-order derivatives of the rolling motion (issue 3): Taylor mode against nested jacfwd.
+
+    python benchmarks/bench_taylor.py [--quick] [--contact torus|B] [--write]
+
+For orders 1 .. 10, 15 and 20, on a generic contact (``rolljax.examples.sphere_on_torus()``
+by default; ``--contact B`` for the paper's example B), float64, sigma = 1 + 0.3 sin t, prints
+for ``rolljax.motion_derivatives`` with ``method="taylor"`` and with the reference
+``method="jacfwd"``:
+
+* the compile time (trace + lower + XLA compile, wall and CPU seconds) of one jitted call
+  and of the jitted ``vmap`` over states;
+* the run time after compilation of one call and of a batch of 10,000 random states
+  (medians of repeats);
+* the largest relative difference between the two methods where both ran.
+
+The reference's compile time grows exponentially with the order; it is skipped from the
+first order whose predicted compile time (3x the previous one) exceeds ``--budget`` seconds.
+``method="jet"`` (jax.experimental.jet) is timed at the lowest orders only, to show why it is
+not the default.  ``--write`` replaces the section "## Higher-order derivatives (issue 3)" of
+``benchmarks/README.md`` with the table (other sections are left alone).  The machine is
+shared and noisy: read ratios, not seconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import re
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import rolljax  # noqa: E402
+
+HEADING = "## Higher-order derivatives (issue 3)"
+README = os.path.join(os.path.dirname(os.path.abspath(__file__)), "README.md")
+BATCH = 10_000
+
+
+def sigma(t):
+    return 1.0 + 0.3 * jnp.sin(t)
+
+
+def contact_and_states(name, n, seed=0):
+    rng = np.random.default_rng(seed)
+    if name == "torus":
+        c = rolljax.examples.sphere_on_torus()
+        states = rng.uniform([-0.5, -0.5], [0.5, 0.5], (n, 2))
+    else:
+        c = rolljax.examples.viviani_paraboloid(1.0, 0.5)
+        states = rng.uniform([-1.0, -1.0], [1.0, 1.0], (n, 2))
+    return c, jnp.asarray(states)
+
+
+def compile_timed(fn, *args):
+    """(compiled, wall seconds, CPU seconds) for trace + lower + compile."""
+    w, c = time.perf_counter(), time.process_time()
+    compiled = jax.jit(fn).lower(*args).compile()
+    return compiled, time.perf_counter() - w, time.process_time() - c
+
+
+def run_timed(compiled, args, repeats):
+    jax.block_until_ready(compiled(*args))
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        jax.block_until_ready(compiled(*args))
+        times.append(time.perf_counter() - t)
+    return float(np.median(times))
+
+
+def rel_diff(a, b):
+    """Largest difference between two MotionDerivatives, relative to each derivative's size."""
+    worst = 0.0
+    for x, y in zip(a, b):
+        x, y = np.asarray(x), np.asarray(y)
+        for k in range(x.shape[0]):
+            scale = max(float(np.max(np.abs(y[k]))), 1e-4 * float(np.max(np.abs(y))), 1e-300)
+            worst = max(worst, float(np.max(np.abs(x[k] - y[k]))) / scale)
+    return worst
+
+
+def measure(c, states, order, method, repeats, batch_repeats):
+    one = states[0]
+    single = lambda s: rolljax.motion_derivatives(c, s, sigma, order, method)  # noqa: E731
+    f1, w1, c1 = compile_timed(single, one)
+    fb, wb, cb = compile_timed(jax.vmap(single), states)
+    return {
+        "compile": w1, "compile_cpu": c1, "compile_batch": wb, "compile_batch_cpu": cb,
+        "single": run_timed(f1, (one,), repeats), "batch": run_timed(fb, (states,), batch_repeats),
+        "value": f1(one),
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="orders 1, 2, 10, 20; batch of 1,000")
+    parser.add_argument("--contact", default="torus", choices=["torus", "B"])
+    parser.add_argument("--budget", type=float, default=60.0, help="max predicted reference compile, s")
+    parser.add_argument("--write", action="store_true", help="write the table into benchmarks/README.md")
+    args = parser.parse_args()
+
+    orders = [1, 2, 10, 20] if args.quick else list(range(1, 11)) + [15, 20]
+    n = 1_000 if args.quick else BATCH
+    c, states = contact_and_states(args.contact, n)
+    rows, notes = [], []
+    ref_compile = jet_compile = 0.0
+    ref_order = jet_order = None
+    for order in orders:
+        row = {"order": order, "taylor": measure(c, states, order, "taylor", 50, 5)}
+        print(f"order {order:2d} taylor: compile {row['taylor']['compile']:.2f} s, "
+              f"single {row['taylor']['single'] * 1e6:.0f} us, batch {row['taylor']['batch'] * 1e3:.1f} ms", flush=True)
+        if ref_order is None or ref_compile * 3.0 ** (order - ref_order) <= args.budget:
+            row["jacfwd"] = measure(c, states, order, "jacfwd", 50, 3)
+            ref_compile, ref_order = row["jacfwd"]["compile"], order
+            row["diff"] = rel_diff(row["taylor"]["value"], row["jacfwd"]["value"])
+            print(f"          jacfwd: compile {ref_compile:.2f} s, single {row['jacfwd']['single'] * 1e6:.0f} us, "
+                  f"batch {row['jacfwd']['batch'] * 1e3:.1f} ms, max rel diff {row['diff']:.1e}", flush=True)
+        if jet_order is None or jet_compile * 3.0 ** (order - jet_order) <= args.budget / 2:
+            one = states[0]
+            _, jet_compile, _ = compile_timed(lambda s: rolljax.motion_derivatives(c, s, sigma, order, "jet"), one)
+            row["jet_compile"], jet_order = jet_compile, order
+            print(f"          jet: compile {jet_compile:.2f} s", flush=True)
+        rows.append(row)
+    skipped = [r["order"] for r in rows if "jacfwd" not in r]
+    if skipped:
+        notes.append(f"jacfwd skipped from order {skipped[0]} on: its compile time roughly triples per order, "
+                     f"and the next one was predicted above {args.budget:.0f} s.")
+    skipped = [r["order"] for r in rows if "jet_compile" not in r]
+    if skipped:
+        notes.append(f"jet timed up to order {skipped[0] - 1 if skipped[0] > 1 else 0} only (compile only; "
+                     f"the next was predicted above {args.budget / 2:.0f} s).")
+
+    base = rows[0]["taylor"]
+    at10 = next((r["taylor"] for r in rows if r["order"] == 10), None)
+    table = [f"| order | taylor compile s (cpu) | taylor 1 state us | taylor {n:,} states ms | "
+             f"jacfwd compile s | jacfwd 1 state us | jacfwd {n:,} states ms | jet compile s | max rel diff |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        t, j = r["taylor"], r.get("jacfwd")
+        cells = [str(r["order"]), f"{t['compile']:.2f} ({t['compile_cpu']:.2f})", f"{t['single'] * 1e6:.0f}",
+                 f"{t['batch'] * 1e3:.1f}"]
+        cells += ([f"{j['compile']:.1f}", f"{j['single'] * 1e6:.0f}", f"{j['batch'] * 1e3:.1f}"] if j else ["-"] * 3)
+        cells += [f"{r['jet_compile']:.1f}" if "jet_compile" in r else "-", f"{r['diff']:.0e}" if "diff" in r else "-"]
+        table.append("| " + " | ".join(cells) + " |")
+    summary = []
+    if at10:
+        summary.append(f"taylor, order 10 vs order 1: run time x{at10['single'] / base['single']:.1f} (one state), "
+                       f"x{at10['batch'] / base['batch']:.1f} ({n:,} states).")
+    worst = max(r["taylor"]["compile"] for r in rows)
+    summary.append(f"taylor compile (wall, one state): {min(r['taylor']['compile'] for r in rows):.2f} to "
+                   f"{worst:.2f} s over orders {orders[0]} to {orders[-1]}; "
+                   f"batched: up to {max(r['taylor']['compile_batch'] for r in rows):.2f} s.")
+    header = (f"`python benchmarks/bench_taylor.py --contact {args.contact}`: "
+              f"{'sphere_on_torus()' if args.contact == 'torus' else 'example B'}, float64, "
+              f"sigma = 1 + 0.3 sin t, {platform.machine()}, {os.cpu_count()} cores, jax {jax.__version__}, "
+              f"{time.strftime('%Y-%m-%d')}.")
+    text = "\n".join([header, "", *table, "", *("- " + s for s in summary + notes), "", NOTES.rstrip()])
+    print()
+    print(text)
+    if args.write:
+        write_section(text)
+
+
+NOTES = """\
+What is measured: `rolljax.motion_derivatives(contact, state, sigma, order, method)` jitted (one
+state) and jitted over `jax.vmap` (a batch), compile = trace + lower + XLA compile of a fresh
+function (wall seconds; CPU seconds in brackets: XLA compiles with 2 threads), run = median after
+compilation. "max rel diff" is the largest difference between the two methods over all fields and
+orders, relative to each derivative's size.
+
+- `method="taylor"` is Taylor mode implemented in `rolljax/_series.py`, not `jax.experimental.jet`:
+  the traced function is evaluated once for the primal values, then one `fori_loop` over the
+  coefficient index k computes coefficient k of every intermediate value of the state ODE and of
+  the pose (each rule is "inputs' coefficient k times primal values, plus a convolution over
+  coefficients 1 .. k-1", and the convolutions of all operations are one batched reduction). The
+  state's recursion y_{k+1} = f_k / (k + 1) closes in the same iteration. Hence a compile time
+  independent of the order, and a run time about linear in it.
+- `jax.experimental.jet` (`method="jet"`, kept for comparison) unrolls each product into O(order^2)
+  scalar operations, and XLA's compile time explodes with them: the jet column above, and, measured
+  while building this, 131 s for a jet of order 5 of the kinematics and 16 s for a jet of order 12
+  of the torus curve's normal alone. A first vectorised-jet design (one array rule and one while loop
+  per primitive) compiled the same contact in 4.4 s; the single-loop design brought it to ~3 s.
+- The reference (`method="jacfwd"`, nested forward mode) compiles about 3x slower per order; it is
+  the faster one to *run* at orders 1 and 2 (it is one straight-line XLA program, while Taylor mode
+  computes coefficients up to order + 1 and pays per-coefficient loop and kernel overheads).
+- Goals of the issue: compile at order 10 under 5 s and at order 20 under 15 s; run time at order
+  10 at most 15x that at order 1, for one state and for the batch. See the summary lines above.
+"""
+
+
+def write_section(body):
+    old = open(README).read() if os.path.exists(README) else "# Benchmarks\n"
+    section = f"{HEADING}\n\n{body}\n"
+    pattern = re.compile(re.escape(HEADING) + r".*?(?=^## |\Z)", re.S | re.M)
+    new = pattern.sub(lambda _: section + "\n", old) if pattern.search(old) else old.rstrip("\n") + "\n\n" + section
+    with open(README, "w") as f:
+        f.write(new.rstrip("\n") + "\n")
+
+
+if __name__ == "__main__":
+    main()

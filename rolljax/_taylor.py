@@ -1,0 +1,374 @@
+r"""Time derivatives of the rolling motion to any order, by Taylor-mode autodiff.
+
+The paper notes that (16) "can be differentiated to any order".  Here that is a
+function call: along the rolling motion, with the contact state obeying the
+no-slip ODE (``s = s'``, see :mod:`rolljax._motion`)
+
+.. math:: \dot y = f(t, y) = \sigma(t)\,\bigl[1/|L_t(y_A)|,\ 1/|L'_t(y_B)|\bigr],
+
+:func:`motion_derivatives` returns the value and the first ``order`` time
+derivatives at :math:`t = 0` of the state :math:`y`, of B's angular velocity
+:math:`\omega` (16), of its rotation :math:`R = F_A F_B^\top` and of its
+translation :math:`T = M_A - R M_B` (so :math:`x_A = R x_B + T`), and
+:func:`point_derivatives` those of a point fixed in B (its velocity (12),
+acceleration, jerk, ...).  ``sigma`` is a number or a function of time; its
+derivatives enter exactly.
+
+**Conventions.**  Every output has a leading axis of length ``order + 1``:
+entry ``k`` is :math:`d^k/dt^k` at :math:`t = 0` (entry 0 is the value).  So
+``omega[1]`` is the angular acceleration and ``point_derivatives(...)[1]`` the
+velocity of the point, :math:`\omega \times (x - M)` by (12) and (14).  All in
+A's coordinates, in the dtype of ``state``.  The functions take one state;
+batch with ``jax.vmap``.
+
+**Methods.**
+
+* ``"taylor"`` (default): Taylor-mode automatic differentiation implemented
+  here, in the manner of ``jax.experimental.jet`` (it interprets the traced
+  primitives with the classical recurrences for products, quotients, powers,
+  ``exp``, ``log``, ``sin``/``cos``, ...), but built for compile time.  With
+  normalized coefficients :math:`y_k = y^{(k)}(0)/k!`, the state's come from the
+  standard recursion :math:`y_{k+1} = [f(t, y(t))]_k/(k + 1)`: coefficient
+  ``k`` of :math:`f` involves only :math:`y_0, \dots, y_k`, so each pass fixes one
+  more.  The pass is traced once, as the body of a ``jax.lax.fori_loop`` over
+  ``k`` that computes coefficient ``k`` of every intermediate value of the
+  state ODE and of the pose together; compile time does not depend on
+  ``order`` (about 3 s for ``examples.sphere_on_torus()`` on 2 cores, at any
+  order; see ``benchmarks/README.md``); run time grows about linearly with
+  ``order`` (2x from order 1 to 10 for one state, 6x for 10,000 states).
+  :math:`\omega` is read off the rotation, :math:`[\omega]_\times = \dot R R^\top`,
+  which is what (16) evaluates (see :mod:`rolljax._contact`); the reference
+  method below uses (16) itself, and the tests compare the two.
+* ``"jacfwd"``: the reference.  The state's derivatives are Lie derivatives of
+  the vector field, :math:`y^{(k)} = (L_F)^{k-1} f` with :math:`F = (1, f)` on
+  :math:`(t, y)`, by nested ``jax.jvp``; then nested forward mode in time
+  (``jax.jacfwd`` of a scalar variable, written as ``jax.jvp``) of the composed
+  function :math:`t \mapsto (\omega, R, T)` of (16), with the state's Taylor
+  polynomial (whose derivatives at 0 are exact) in place of the solution.  Its
+  cost and compile time grow exponentially with ``order`` (about 3x per order);
+  use it to check, at low orders.
+* ``"jet"``: the same recursion with ``jax.experimental.jet`` (one jet of the
+  full order inside ``fori_loop`` for the state, then one for the pose).
+  Correct, but jet unrolls each rule into ``O(order**2)`` scalar operations per
+  primitive, and XLA's compile time explodes with them (minutes at order 5 for
+  a generic contact).  It also has no rules for ``atan``, ``asin``, ``acos``,
+  ``tan``, ``cbrt`` and others, and fails on ``custom_jvp`` functions; those
+  failures are raised as ``NotImplementedError`` naming the primitive.
+
+**What Taylor mode supports.**  The elementwise and structural primitives of
+``jax.numpy`` (including ``arctan2``, ``arctan``, ``arcsin``, ``tan``, ``cbrt``,
+``erf``, ``where``, ``clip``, ``abs``, ``maximum``), nested ``jit``,
+``custom_jvp`` and ``custom_vjp`` functions (their primal implementation is
+differentiated and the custom rule ignored, as ``jet`` does: ``jnp.sinc`` at 0
+gets a wrong second derivative) and ``lax.cond`` (every branch is evaluated,
+the taken one selected).  Loops, sorting, reductions by ``max``/``min`` and
+linear algebra (``solve``, ``eigh``, ...) have no rule when they act on
+differentiated values: a function on the derivative path that needs one raises
+``NotImplementedError`` naming the primitive; pass ``method="jacfwd"`` then.
+Where a derivative does not exist (``abs`` at 0, a ``where`` at its switch) the
+result is that of the branch taken at ``t = 0``.
+
+**Accuracy.**  High derivatives of the translation are small differences of
+large terms (:math:`T^{(k)} = M_A^{(k)} - \sum_j \binom{k}{j} R^{(k-j)} M_B^{(j)}`,
+and :math:`R^{(k)}` grows with the spin), so their relative accuracy degrades
+with ``order`` faster than that of :math:`\omega` and :math:`R`.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Any, Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+
+from . import _checks
+from ._contact import Contact, _check_contact, kinematics_unchecked
+from ._motion import Sigma, sigma_function, state_rates
+from ._series import derivative_series, expand_mask, ode_series, shift_series
+
+Array = jax.Array
+
+METHODS = ("taylor", "jacfwd", "jet")
+
+
+# ----------------------------------------------------------------------------------------------
+# The rolling motion
+# ----------------------------------------------------------------------------------------------
+
+
+class MotionDerivatives(NamedTuple):
+    """Value and time derivatives at ``t = 0`` along the rolling motion; axis 0 is the order ``k``.
+
+    Attributes:
+        state: ``(order + 1, 2)``, :math:`d^k/dt^k` of ``[t_fixed, t_moving]``.
+        omega: ``(order + 1, 3)``, of B's angular velocity (16), in A's coordinates.
+        rotation: ``(order + 1, 3, 3)``, of B's rotation :math:`R = F_A F_B^\\top`.
+        translation: ``(order + 1, 3)``, of :math:`T = M_A - R M_B` (``x_A = R x_B + T``).
+
+    Under ``jax.vmap`` every field gains the batch axes in front.
+    """
+
+    state: Array
+    omega: Array
+    rotation: Array
+    translation: Array
+
+
+def _factorials(n1: int, dtype: Any) -> np.ndarray:
+    return np.array([math.factorial(k) for k in range(n1)], dtype=np.dtype(dtype))
+
+
+def _to_derivatives(coeffs: Array) -> Array:
+    n1 = coeffs.shape[0]
+    return coeffs * expand_mask(_factorials(n1, coeffs.dtype), coeffs.ndim)
+
+
+def _pose(contact: Contact, sigma: Callable[[Array], Array]) -> Callable[[Array, Array], tuple]:
+    def pose(t: Array, y: Array) -> tuple[Array, Array, Array]:
+        kin = kinematics_unchecked(contact, y, sigma(t))
+        return kin.omega, kin.rotation, kin.translation
+
+    return pose
+
+
+def _rates(contact: Contact, sigma: Callable[[Array], Array]) -> Callable[[Array, Array], Array]:
+    return lambda t, y: state_rates(contact, sigma, t, y)
+
+
+def _rotation_pose(contact: Contact, sigma: Callable[[Array], Array]) -> Callable[[Array, Array], tuple]:
+    """``(t, y) -> (dy/dt, (R, T))``: the state ODE and B's pose, sharing the frame computation."""
+
+    def pose(t: Array, y: Array) -> tuple[Array, tuple[Array, Array]]:
+        kin = kinematics_unchecked(contact, y, sigma(t))
+        return kin.rates, (kin.rotation, kin.translation)
+
+    return pose
+
+
+def _vee(m: Array) -> Array:
+    """The axial vector of the skew part of ``m`` (last two axes)."""
+    return 0.5 * jnp.stack([m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1)
+
+
+def _motion_taylor(contact: Contact, state: Array, sigma: Callable, order: int) -> MotionDerivatives:
+    # omega^(k) comes from R^(k+1) (below), so the pose is expanded to one order more.
+    n1 = order + 2
+    t0 = jnp.zeros((), state.dtype)
+    y, (rotation, translation) = ode_series(_rotation_pose(contact, sigma), t0, state, n1)
+    # [omega]_x = dR/dt R^T: the definition of B's angular velocity, which (16) evaluates
+    # (see rolljax._contact); the reference method uses (16) itself, so the tests compare both.
+    r = rotation[: order + 1]
+    omega = _vee(jnp.einsum("jab,jkcb->kac", derivative_series(rotation)[: order + 1], shift_series(r)))
+    return MotionDerivatives(*(_to_derivatives(c) for c in (y[: order + 1], omega, r, translation[: order + 1])))
+
+
+def _all_derivatives(fn: Callable[[Array], Any], order: int) -> Callable[[Array], list]:
+    """``t -> [fn(t), fn'(t), ..., fn^(order)(t)]`` by nested forward mode (scalar ``t``).
+
+    Each level is ``jax.jacfwd`` of the one below in ``t``; as ``t`` is a scalar that is a
+    ``jax.jvp`` with unit tangent, written so: the same computation without jacfwd's vmap over a
+    one-element basis, which measured 30-50% more compile time (orders 3 and 4, example B).
+    Only the top level is differentiated again; the lower ones ride along as auxiliary outputs.
+    """
+    if order == 0:
+        return lambda t: [fn(t)]
+    lower = _all_derivatives(fn, order - 1)
+
+    def derivatives(t: Array) -> list:
+        split = lambda d: (d[-1], d)  # noqa: E731
+        _, top, below = jax.jvp(lambda s: split(lower(s)), (t,), (jnp.ones_like(t),), has_aux=True)
+        return below + [top]
+
+    return derivatives
+
+
+def _stack(levels: list) -> Any:
+    return jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *levels)
+
+
+def _motion_jacfwd(contact: Contact, state: Array, sigma: Callable, order: int) -> MotionDerivatives:
+    dtype = state.dtype
+    rates = _rates(contact, sigma)
+
+    def field(z: Array) -> Array:  # the autonomous field F = (1, f) on z = (t, y)
+        return jnp.concatenate([jnp.ones((1,), dtype), rates(z[0], z[1:])])
+
+    lie = [lambda z: rates(z[0], z[1:])]  # y^(k) = (L_F)^(k-1) f
+    for _ in range(order - 1):
+        lie.append(lambda z, g=lie[-1]: jax.jvp(g, (z,), (field(z),))[1])
+    z0 = jnp.concatenate([jnp.zeros((1,), dtype), state])
+    ys = [state] + [g(z0) for g in lie[:order]]
+    fact = _factorials(order + 1, dtype)
+
+    def polynomial(t: Array) -> Array:  # the state's Taylor polynomial: exact derivatives at 0
+        return sum(ys[k] * (t**k / fact[k]) for k in range(order + 1))
+
+    pose = _pose(contact, sigma)
+    levels = _all_derivatives(lambda t: pose(t, polynomial(t)), order)(jnp.zeros((), dtype))
+    omega, rotation, translation = _stack(levels)
+    return MotionDerivatives(jnp.stack(ys), omega, rotation, translation)
+
+
+def _jet_failure(error: Exception) -> NotImplementedError:
+    if isinstance(error, KeyError):
+        what = f"has no rule for the JAX primitive `{error.args[0]}`"
+    else:
+        what = "cannot go through a function with a custom_jvp or custom_vjp rule (jnp.sinc, jnp.logaddexp, ...)"
+    return NotImplementedError(
+        f"method='jet': jax.experimental.jet {what}, which a function on the derivative path uses (a "
+        "surface, path, curve or sigma). Pass method='taylor' (the default) or method='jacfwd'."
+    )
+
+
+def _motion_jet(contact: Contact, state: Array, sigma: Callable, order: int) -> MotionDerivatives:
+    from jax.experimental import jet
+
+    dtype = state.dtype
+    if order == 0:
+        return _motion_taylor(contact, state, sigma, 0)
+    t0 = jnp.zeros((), dtype)
+    t_terms = [jnp.ones((), dtype)] + [jnp.zeros((), dtype)] * (order - 1)
+    rates = _rates(contact, sigma)
+
+    def one_more(k: Array, terms: Array) -> Array:  # terms[i] = y^(i+1), unknown ones zero
+        f0, fs = jet.jet(rates, (t0, state), (t_terms, list(terms)))
+        return terms.at[k].set(jnp.stack([f0] + list(fs[:-1]))[k])
+
+    try:
+        terms = lax.fori_loop(0, order, one_more, jnp.zeros((order, 2), dtype))
+        primal, series = jet.jet(_pose(contact, sigma), (t0, state), (t_terms, list(terms)))
+    except (KeyError, jax.errors.UnexpectedTracerError) as error:
+        raise _jet_failure(error) from error
+    stacked = [jnp.stack([p] + list(s)) for p, s in zip(primal, series)]
+    return MotionDerivatives(jnp.concatenate([state[None], terms]), *stacked)
+
+
+_METHOD_FUNCTIONS = {"taylor": _motion_taylor, "jacfwd": _motion_jacfwd, "jet": _motion_jet}
+
+
+# Jitted with the contact, a callable sigma, the order and the method static (as rolljax.roll
+# does): an eager call then compiles once per (contact, sigma, order, method) and is cached,
+# instead of dispatching the primal pass op by op.  Under an outer jit or vmap it is inlined.
+@functools.partial(jax.jit, static_argnums=(0, 1, 4, 5))
+def _derivatives(contact: Contact, sigma: Callable | None, state: Array, sigma_value: Array | None, order: int,
+                 method: str) -> MotionDerivatives:
+    sigma_fn = sigma_function(sigma if sigma is not None else sigma_value)
+    return _METHOD_FUNCTIONS[method](contact, state, sigma_fn, order)
+
+
+def _check_order(order: Any) -> int:
+    if not isinstance(order, (int, np.integer)) or isinstance(order, bool) or order < 0:
+        raise ValueError(f"`order` must be a Python int >= 0 (it is static), got {order!r}.")
+    return int(order)
+
+
+def _check_method(method: Any) -> str:
+    if method not in METHODS:
+        raise ValueError(f"`method` must be one of {', '.join(map(repr, METHODS))}, got {method!r}.")
+    return method
+
+
+def motion_derivatives(contact: Contact, state: Array, sigma: Sigma, order: int,
+                       method: str = "taylor") -> MotionDerivatives:
+    r"""Value and first ``order`` time derivatives at ``t = 0`` of the state, omega and B's pose.
+
+    Along the rolling motion from ``state`` at ``t = 0`` (the state ODE of
+    :func:`rolljax.roll`, from the no-slip pairing ``s = s'``), returns
+
+    * ``state[k]`` :math:`= y^{(k)}(0)` for :math:`\dot y = \sigma(t)[1/|L_t|, 1/|L'_t|]`;
+    * ``omega[k]`` :math:`= \omega^{(k)}(0)`, :math:`\omega = \sigma(-\tau_g^* e_1 + k_n^* e_2 - k_g^* e_3)`
+      (eqs. 11, 16): ``omega[1]`` is the angular acceleration, the derivative of
+      (16) with the Darboux equations (1) and :math:`\dot\sigma`;
+    * ``rotation[k]``, ``translation[k]``: of :math:`R = F_A F_B^\top` and
+      :math:`T = M_A - R M_B`; ``rotation[1] = [omega[0]]_x rotation[0]``.
+
+    Args:
+        contact: a :class:`~rolljax.Contact`.
+        state: ``(2,)``, the contact state ``[t_fixed, t_moving]`` at ``t = 0``.
+        sigma: the rolling speed ``ds/dt``: a number, or a function ``sigma(t) -> ()``
+            of time (its derivatives at 0 enter exactly).
+        order: the highest derivative, a static Python int ``>= 0``.
+        method: ``"taylor"`` (default; compile time independent of ``order``,
+            orders 20 and beyond), ``"jacfwd"`` (nested ``jax.jacfwd``, the
+            reference; exponential in ``order``) or ``"jet"``
+            (``jax.experimental.jet``; slow to compile).  See the module docstring.
+
+    Returns:
+        :class:`MotionDerivatives` ``(state, omega, rotation, translation)``, each
+        with a leading axis of length ``order + 1``.  ``jax.jit`` and ``jax.vmap``
+        (over ``state``) apply; ``contact`` and callable ``sigma`` are static.
+
+    Raises:
+        ValueError: on a wrong ``order``, ``method`` or shape; when called eagerly,
+            also when the result is not finite (a singular point of a curve).
+        NotImplementedError: when a function on the derivative path uses a
+            primitive the method has no rule for (the message names it).
+
+    Example:
+        >>> import rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> d = rolljax.motion_derivatives(disk, [0.0, 0.0], 1.0, order=2)
+        >>> [float(x) for x in d.omega[0]]   # sigma (e2 / R + k e3)
+        [0.0, 0.5, 0.5]
+        >>> [float(x) for x in d.omega[1]]   # e2 turns at sigma k: d e2/dt = -sigma k e1
+        [-0.25, 0.0, 0.0]
+    """
+    _check_contact(contact)
+    state = _checks.as_state(state)
+    order = _check_order(order)
+    method = _check_method(method)
+    if callable(sigma):
+        try:
+            hash(sigma)
+        except TypeError:  # an unhashable callable cannot be a static argument: no cache
+            result = _METHOD_FUNCTIONS[method](contact, state, sigma_function(sigma), order)
+        else:
+            result = _derivatives(contact, sigma, state, None, order, method)
+    else:
+        result = _derivatives(contact, None, state, _checks.as_float_scalar(sigma, "sigma"), order, method)
+    if _checks.is_concrete(result):
+        leaves = [np.asarray(x) for x in result]
+        if not all(np.all(np.isfinite(x)) for x in leaves):
+            raise ValueError(
+                f"the derivatives of the motion at state {np.asarray(state)} are not finite: a curve has "
+                "zero speed or a singular normal there, sigma(t) is not finite, or a function on the "
+                "derivative path is not differentiable to order "
+                f"{order} at that point."
+            )
+    return result
+
+
+def point_derivatives(contact: Contact, state: Array, sigma: Sigma, point: Array, order: int,
+                      method: str = "taylor") -> Array:
+    r"""Value and first ``order`` time derivatives of a point fixed in B, in A's coordinates.
+
+    The point is :math:`x_A(t) = R(t)\,x_B + T(t)`, so
+    :math:`x_A^{(k)} = R^{(k)} x_B + T^{(k)}` with the derivatives of
+    :func:`motion_derivatives`.  Entry 1 is the velocity (12),
+    :math:`\omega \times (x_A - M)`; entry 2 the acceleration, and so on.
+
+    Args:
+        contact: a :class:`~rolljax.Contact`.
+        state: ``(2,)``, the contact state at ``t = 0``.
+        sigma: the rolling speed, a number or a function of time.
+        point: ``(3,)``, the point in **B's** coordinates.
+        order: the highest derivative, a static Python int ``>= 0``.
+        method: as for :func:`motion_derivatives`.
+
+    Returns:
+        ``(order + 1, 3)``.
+
+    Example:
+        >>> import rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> x = rolljax.point_derivatives(disk, [0.0, 0.0], 1.0, [0.0, 0.0, 0.0], order=2)
+        >>> [float(v) for v in x[1]], [float(v) for v in x[2]]   # the centre: sigma e1, sigma^2 k e2
+        ([1.0, 0.0, 0.0], [0.0, 0.5, 0.0])
+    """
+    point = _checks.check_array_shape(point, "point", (3,))
+    d = motion_derivatives(contact, state, sigma, order, method)
+    return jnp.einsum("kij,j->ki", d.rotation, point.astype(d.rotation.dtype)) + d.translation

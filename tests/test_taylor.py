@@ -1,0 +1,369 @@
+"""Any-order time derivatives of the rolling motion (issue 3): Taylor mode against references.
+
+Checks, all in float64:
+
+1. Taylor mode against the nested-forward-mode reference (``method="jacfwd"``) on the
+   paper's example B and on random contacts from the catalogue.
+2. Closed forms: the disk rolling on a circle (every derivative known), and the angular
+   acceleration differentiated by hand from (16) with the Darboux equations (1).
+3. The Taylor polynomials predict the motion integrated by ``rolljax.roll``, with the error
+   shrinking like ``h^(n+1)``.
+4. Unsupported primitives give a clear error naming them; the reference still works.
+5. ``jit``/``vmap``, argument errors, and the Taylor engine's rules one by one.
+
+The reference compiles slowly (exponential in the order), so each reference is compiled
+once, at the highest order a test needs, and its lower orders are compared by slicing.
+"""
+
+import functools
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from helpers import assert_rel
+
+import rolljax
+from rolljax import examples, paths, surfaces
+from rolljax._series import ode_series as _ode_series
+
+RTOL_METHODS = 1e-9  # Taylor mode against the reference
+RTOL_CLOSED = 1e-10  # against closed forms
+
+
+def sigma_b(t):
+    """The rolling speed of the example-B tests."""
+    return 1.0 + 0.3 * jnp.sin(t)
+
+
+STATE_B = jnp.array([0.4, 0.3])
+
+
+@functools.lru_cache(maxsize=None)
+def contact(name):
+    """Example B, or a contact of catalogue surfaces along random paths.
+
+    (The reference's compile time grows quickly with the size of the curves' expressions; a
+    sphere on the torus takes ~30 s at order 3, so the tests roll a ball and an ellipsoid, with
+    spin, along random lines of a tilted plane; example B has the curved fixed body, and the
+    benchmark checks the sphere on the torus.)
+    """
+    if name == "B":
+        return examples.viviani_paraboloid(1.0, 0.5)
+    rng = np.random.default_rng({"ellipsoid_plane": 1, "sphere_plane": 2}[name])
+    plane = surfaces.plane((0.1, -0.2, 0.3), (1.0, 0.2, 0.1), (0.3, 1.1, -0.2))
+    body = surfaces.ellipsoid(1.5, 1.0, 0.7) if name == "ellipsoid_plane" else surfaces.sphere(0.6)
+    fixed = rolljax.curve_on_surface(plane, paths.line(rng.uniform(-0.5, 0.5, 2), rng.uniform(0.4, 0.9, 2)), 1)
+    moving = rolljax.curve_on_surface(body, paths.line(rng.uniform(1.0, 1.4, 2), rng.uniform(0.3, 1.0, 2)), -1)
+    return rolljax.Contact(fixed, moving)
+
+
+def derivatives(name, order, method="taylor"):
+    """``motion_derivatives`` on a named contact with ``sigma_b``.
+
+    Eager calls are jitted inside rolljax and cached per (contact, sigma, order, method), so
+    every test (and ``point_derivatives``) calling with the same arguments shares one compilation.
+    """
+    c = contact(name)
+    return lambda s: rolljax.motion_derivatives(c, s, sigma_b, order, method)
+
+
+def assert_orders(actual, reference, orders, rtol, what=""):
+    """Compare derivative orders ``orders``, each relative to its largest entry (or, for a
+    derivative that vanishes, to 1e-4 of the field's largest entry over all orders)."""
+    for field in ("state", "omega", "rotation", "translation"):
+        a, r = np.asarray(getattr(actual, field)), np.asarray(getattr(reference, field))
+        floor = 1e-4 * float(np.max(np.abs(r[list(orders)])))
+        for k in orders:
+            scale = max(float(np.max(np.abs(r[k]))), floor, 1e-300)
+            assert_rel(a[k], r[k], rtol, atol_scale=scale, err_msg=f"{what} {field} order {k}")
+
+
+# ---- 1. Taylor mode against the reference ----------------------------------------------------
+
+
+def test_taylor_matches_reference_example_b():
+    reference = derivatives("B", 4, "jacfwd")(STATE_B)  # orders 0..4 in one compilation
+    taylor = derivatives("B", 4)(STATE_B)
+    assert taylor.omega.shape == (5, 3) and taylor.rotation.shape == (5, 3, 3) and taylor.state.shape == (5, 2)
+    assert_orders(taylor, reference, range(5), RTOL_METHODS, "example B")
+    # A lower `order` gives the same leading derivatives (orders 0, 1 and 3 are also used below).
+    assert_orders(derivatives("B", 1)(STATE_B), taylor, range(2), 1e-13, "order 1 vs 4")
+
+
+@pytest.mark.parametrize("name", ["ellipsoid_plane", "sphere_plane"])
+def test_taylor_matches_reference_catalogue(name):
+    state = jnp.array([0.3, 0.2])
+    reference = derivatives(name, 3, "jacfwd")(state)
+    taylor = derivatives(name, 3)(state)
+    assert_orders(taylor, reference, [1, 2, 3], RTOL_METHODS, name)
+
+
+def test_values_are_the_kinematics():
+    d = derivatives("B", 1)(STATE_B)
+    kin = rolljax.kinematics(contact("B"), STATE_B, sigma_b(0.0))
+    assert_rel(d.omega[0], kin.omega, 1e-13)
+    assert_rel(d.rotation[0], kin.rotation, 1e-13)
+    assert_rel(d.translation[0], kin.translation, 1e-13)
+    assert_rel(d.state[1], kin.rates, 1e-13)
+    # Rotation rate and omega agree: dR/dt = [omega]_x R, eq. (16).
+    assert_rel(d.rotation[1], _skew(d.omega[0]) @ d.rotation[0], 1e-12)
+
+
+def _skew(w):
+    return jnp.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+# ---- 2. Closed forms ---------------------------------------------------------------------------
+
+
+def _rz(a, m):
+    """d^m/da^m of the rotation about z by a."""
+    c, s = np.cos(a + m * np.pi / 2), np.sin(a + m * np.pi / 2)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0 if m == 0 else 0.0]])
+
+
+def _ry(a, m):
+    """d^m/da^m of [[cos a, 0, sin a], [0, 1, 0], [-sin a, 0, cos a]]."""
+    c, s = np.cos(a + m * np.pi / 2), np.sin(a + m * np.pi / 2)
+    return np.array([[c, 0.0, s], [0.0, 1.0 if m == 0 else 0.0, 0.0], [-s, 0.0, c]])
+
+
+def test_disk_on_circle_closed_form_to_order_10():
+    r"""Disk of radius R on a circle of curvature k, constant sigma (Sec. V-A, corrected).
+
+    With theta = k s_A and a = s_B / R (both curves are by arc length, s = s0 + sigma t):
+    F_A = Rz(theta), F_B^T = Ry(a), so R = Rz(theta) Ry(a); the disk's centre, B's origin, is
+    T = L(s_A) + R e_z; omega = sigma (e2(theta) / R + k e_z).  Each factor's m-th derivative is
+    a rotation by m pi / 2 of its argument, times (sigma k)^m or (sigma / R)^m; Leibniz does R.
+    """
+    radius, k, sigma, order = 2.0, 0.5, 1.3, 10
+    s_a, s_b = 0.7, -0.4
+    d = rolljax.motion_derivatives(examples.disk_on_plane(radius, k), jnp.array([s_a, s_b]), sigma, order)
+    theta, a = k * s_a, s_b / radius
+    wz, wy = sigma * k, sigma / radius  # rates of theta and a
+    for m in range(order + 1):
+        e2 = np.array([-np.sin(theta + m * np.pi / 2), np.cos(theta + m * np.pi / 2), 0.0])
+        omega = sigma * (e2 / radius + k * np.array([0.0, 0.0, 1.0])) if m == 0 else sigma / radius * wz**m * e2
+        rotation = sum(math.comb(m, j) * wz**j * wy ** (m - j) * _rz(theta, j) @ _ry(a, m - j) for j in range(m + 1))
+        if m == 0:
+            translation = np.array([np.sin(theta) / k, (1 - np.cos(theta)) / k, radius])
+        else:
+            translation = sigma**m * k ** (m - 1) * np.array(
+                [np.sin(theta + m * np.pi / 2), -np.cos(theta + m * np.pi / 2), 0.0])
+        state = np.array([s_a, s_b]) if m == 0 else (np.array([sigma, sigma]) if m == 1 else np.zeros(2))
+        for name, actual, expected in [("omega", d.omega[m], omega), ("rotation", d.rotation[m], rotation),
+                                       ("translation", d.translation[m], translation), ("state", d.state[m], state)]:
+            scale = max(float(np.max(np.abs(expected))), 1e-3 * wz**m)
+            assert_rel(actual, expected, RTOL_CLOSED, atol_scale=scale, err_msg=f"{name} order {m}")
+
+
+def _angular_acceleration_by_hand(c, state, sigma, dsigma):
+    r"""d omega / dt from (16), the Darboux equations (1) and the chain rule.
+
+    omega = sigma w, w = -tau* e1 + kn* e2 - kg* e3 (the common frame = A's Darboux frame).
+    d/dt = sigma d/ds along the motion, and by (1) with A's invariants
+    de1/ds = kg e2 + kn e3,  de2/ds = -kg e1 + tau_g e3,  de3/ds = -kn e1 - tau_g e2, so
+
+        d omega/dt = sigma' w + sigma^2 [ w' + (kg* kn - kn* kg) e1 + (kg* tau_g - tau* kg) e2
+                                              + (kn* tau_g - tau* kn) e3 ],
+
+    with w' = -(tau*)' e1 + (kn*)' e2 - (kg*)' e3 and (k*)' = dk_B/ds - dk_A/ds, each the
+    derivative in the curve's parameter (of a scalar invariant, by autodiff) over the curve's speed.
+    """
+    def invariant(curve, name, t):
+        return getattr(rolljax.invariants(curve, t), name)
+
+    def per_arc_length(curve, name, t):  # d/dt of a scalar: forward mode compiles faster than grad
+        return jax.jacfwd(lambda u: invariant(curve, name, u))(t) / rolljax.invariants(curve, t).speed
+
+    ta, tb = state
+    ia, ib = rolljax.invariants(c.fixed, ta), rolljax.invariants(c.moving, tb)
+    frame = rolljax.darboux_frame(c.fixed, ta)
+    kg_s, kn_s, tau_s = ib.kg - ia.kg, ib.kn - ia.kn, ib.tau_g - ia.tau_g
+    d_kg, d_kn, d_tau = (per_arc_length(c.moving, n, tb) - per_arc_length(c.fixed, n, ta)
+                         for n in ("kg", "kn", "tau_g"))
+    w = -tau_s * frame.e1 + kn_s * frame.e2 - kg_s * frame.e3
+    dw = (-d_tau + kg_s * ia.kn - kn_s * ia.kg) * frame.e1 + (d_kn + kg_s * ia.tau_g - tau_s * ia.kg) * frame.e2 + (
+        -d_kg + kn_s * ia.tau_g - tau_s * ia.kn) * frame.e3
+    return dsigma * w + sigma**2 * dw
+
+
+def test_angular_acceleration_by_hand_example_b():
+    hand = jax.jit(lambda s: _angular_acceleration_by_hand(contact("B"), s, sigma_b(0.0), 0.3))  # sigma' = 0.3 cos 0
+    alpha = hand(STATE_B)
+    for method, order in (("taylor", 1), ("jacfwd", 4)):
+        d = derivatives("B", order, method)(STATE_B)
+        assert_rel(d.omega[1], alpha, RTOL_CLOSED, atol_scale=float(np.max(np.abs(alpha))), err_msg=method)
+
+
+# ---- 3. The Taylor polynomials predict the motion ---------------------------------------------
+
+
+@functools.lru_cache(maxsize=None)
+def _rolled(h):
+    return rolljax.roll(contact("B"), STATE_B, sigma_b, h, steps=1, substeps=64)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_taylor_polynomials_predict_roll(n):
+    point = jnp.array([0.3, -0.2, 0.5])
+    d = derivatives("B", 3)(STATE_B)
+    x = rolljax.point_derivatives(contact("B"), STATE_B, sigma_b, point, 3)
+    assert_rel(x, jnp.einsum("kij,j->ki", d.rotation, point) + d.translation, 1e-13)
+    hs = np.array([0.02, 0.04, 0.08, 0.16])
+    errors_r, errors_x = [], []
+    for h in hs:
+        weights = np.array([h**k / math.factorial(k) for k in range(n + 1)])
+        traj = _rolled(float(h))
+        rotation = np.einsum("k,kij->ij", weights, np.asarray(d.rotation[: n + 1]))
+        position = np.einsum("k,ki->i", weights, np.asarray(x[: n + 1]))
+        errors_r.append(np.max(np.abs(rotation - np.asarray(traj.rotation[-1]))))
+        errors_x.append(np.max(np.abs(position - np.asarray(traj.rotation[-1] @ point + traj.translation[-1]))))
+    for errors, what in ((errors_r, "rotation"), (errors_x, "point")):
+        slope = np.polyfit(np.log(hs), np.log(errors), 1)[0]
+        assert abs(slope - (n + 1)) < 0.3, f"{what}: error ~ h^{slope:.2f}, expected h^{n + 1} ({errors})"
+
+
+# ---- 4. Unsupported primitives ---------------------------------------------------------------
+
+
+def _user_contact(height):
+    fixed = rolljax.curve_on_surface(surfaces.graph(height), paths.line([0.1, -0.2], [0.8, 0.5]), 1)
+    moving = rolljax.curve_on_surface(surfaces.sphere(0.6), paths.line([1.2, 0.1], [0.3, 1.0]), -1)
+    return rolljax.Contact(fixed, moving)
+
+
+def test_arctan_surface():
+    c = _user_contact(lambda x, y: 0.4 * jnp.arctan(x) + 0.2 * y**2)
+    state = jnp.array([0.2, 0.1])
+    # jet has no rule for atan: a clear error names it and the other methods.
+    with pytest.raises(NotImplementedError, match=r"`atan`.*method='taylor'.*method='jacfwd'"):
+        rolljax.motion_derivatives(c, state, 1.2, 2, method="jet")
+    # Taylor mode has one (tested to order 6 below), and agrees with the reference, which also works.
+    taylor = rolljax.motion_derivatives(c, state, 1.2, 1)
+    reference = rolljax.motion_derivatives(c, state, 1.2, 1, method="jacfwd")
+    assert_orders(taylor, reference, [0, 1], RTOL_METHODS, "arctan surface")
+
+
+def test_primitive_without_taylor_rule():
+    c = _user_contact(lambda x, y: 0.2 * jnp.max(jnp.stack([x * x, 0.5 * x + y])))
+    with pytest.raises(NotImplementedError, match=r"`reduce_max`.*method='jacfwd'"):
+        rolljax.motion_derivatives(c, jnp.array([0.2, 0.1]), 1.0, 2)
+    with pytest.raises(NotImplementedError, match=r"`reduce_max`"):
+        jax.jit(lambda s: rolljax.motion_derivatives(c, s, 1.0, 2))(jnp.array([0.2, 0.1]))
+    d = rolljax.motion_derivatives(c, jnp.array([0.2, 0.1]), 1.0, 1, method="jacfwd")
+    assert np.all(np.isfinite(np.asarray(d.omega)))
+
+
+def test_jet_method_agrees_on_the_disk():
+    c = examples.disk_on_plane(2.0, 0.5)
+    sigma = lambda t: 1.0 + 0.2 * t  # noqa: E731
+    jet = rolljax.motion_derivatives(c, jnp.array([0.3, 0.1]), sigma, 1, method="jet")
+    taylor = rolljax.motion_derivatives(c, jnp.array([0.3, 0.1]), sigma, 1)
+    assert_orders(taylor, jet, [0, 1], RTOL_METHODS, "jet")
+    with pytest.raises(NotImplementedError, match=r"custom_jvp"):  # jnp.sinc has a custom_jvp
+        rolljax.motion_derivatives(c, jnp.array([0.3, 0.1]), lambda t: 1.0 + jnp.sinc(t), 1, method="jet")
+
+
+# ---- 5. Transformations, errors, engine --------------------------------------------------------
+
+
+def test_vmap_and_jit_over_states():
+    states = jnp.array([[0.4, 0.3], [0.1, -0.2], [0.9, 0.6]])
+    batched = jax.jit(jax.vmap(lambda s: rolljax.motion_derivatives(contact("B"), s, sigma_b, 3)))(states)
+    assert batched.omega.shape == (3, 4, 3) and batched.rotation.shape == (3, 4, 3, 3)
+    for i in range(len(states)):
+        single = derivatives("B", 3)(states[i])
+        for field in rolljax.MotionDerivatives._fields:
+            assert_rel(getattr(batched, field)[i], getattr(single, field), 1e-12, atol_scale=1.0, err_msg=field)
+
+
+@pytest.mark.parametrize("order", [-1, 2.0, True, "3"])
+def test_bad_order(order):
+    with pytest.raises(ValueError, match="`order` must be a Python int >= 0"):
+        rolljax.motion_derivatives(contact("B"), STATE_B, 1.0, order)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="`method` must be one of 'taylor', 'jacfwd', 'jet', got 'jvp'"):
+        rolljax.motion_derivatives(contact("B"), STATE_B, 1.0, 2, method="jvp")
+    with pytest.raises(ValueError, match=r"`state` must have shape \(2,\)"):
+        rolljax.motion_derivatives(contact("B"), jnp.zeros(3), 1.0, 2)
+    with pytest.raises(ValueError, match=r"`point` must have shape \(3,\)"):
+        rolljax.point_derivatives(contact("B"), STATE_B, 1.0, jnp.zeros(2), 2)
+    with pytest.raises(ValueError, match="`sigma` must be a scalar"):
+        rolljax.motion_derivatives(contact("B"), STATE_B, jnp.ones(2), 2)
+    with pytest.raises(TypeError, match="`contact` must be a rolljax.Contact"):
+        rolljax.motion_derivatives("B", STATE_B, 1.0, 2)
+    with pytest.raises(ValueError, match="`order` must be"):  # static, so also under jit
+        jax.jit(lambda s: rolljax.motion_derivatives(contact("B"), s, 1.0, -2))(STATE_B)
+
+
+def test_order_zero_and_order_twenty():
+    d0 = rolljax.motion_derivatives(examples.disk_on_plane(2.0, 0.5), jnp.array([0.3, 0.1]), 1.5, 0)
+    assert d0.omega.shape == (1, 3) and d0.state.shape == (1, 2)
+    assert_rel(d0.omega[0], rolljax.angular_velocity(examples.disk_on_plane(2.0, 0.5), [0.3, 0.1], 1.5), 1e-14)
+    d20 = rolljax.motion_derivatives(contact("B"), STATE_B, sigma_b, 20)
+    assert d20.omega.shape == (21, 3) and np.all(np.isfinite(np.asarray(d20.omega)))
+    assert_orders(d20, derivatives("B", 4)(STATE_B), range(5), 1e-12, "order 20 vs order 4")
+
+
+def _elementary():
+    """Pairs (jnp function, the same function in sympy on the branch taken at x = 0.7)."""
+    import sympy as sp
+
+    return [
+        (lambda x: jnp.sin(x) * jnp.cos(2 * x) / (1 + x**2), lambda x: sp.sin(x) * sp.cos(2 * x) / (1 + x**2)),
+        (lambda x: jnp.sqrt(1 + x * x) * jnp.arctan(x), lambda x: sp.sqrt(1 + x * x) * sp.atan(x)),
+        (lambda x: jnp.exp(-x) * jnp.log(2 + x), lambda x: sp.exp(-x) * sp.log(2 + x)),
+        (lambda x: x**-2 + x**3 + x**0.7, lambda x: x**-2 + x**3 + x ** sp.Rational(7, 10)),
+        (lambda x: jnp.tan(x) + jnp.cbrt(x), lambda x: sp.tan(x) + sp.cbrt(x)),
+        (lambda x: jnp.arctan2(x, 1.5 - x), lambda x: sp.atan2(x, sp.Rational(3, 2) - x)),
+        (lambda x: jnp.tanh(x) + jax.nn.sigmoid(x), lambda x: sp.tanh(x) + 1 / (1 + sp.exp(-x))),
+        (lambda x: jnp.abs(x - 1.0), lambda x: 1 - x),
+        (lambda x: jnp.arcsin(x / 3) + jnp.arccos(x / 4), lambda x: sp.asin(x / 3) + sp.acos(x / 4)),
+        (lambda x: x ** jnp.cos(x), lambda x: x ** sp.cos(x)),
+        (jnp.sinc, lambda x: sp.sin(sp.pi * x) / (sp.pi * x)),  # a custom_jvp
+        (lambda x: jnp.logaddexp(x, 0.3), lambda x: sp.log(sp.exp(x) + sp.exp(sp.Rational(3, 10)))),  # custom_jvp
+        (lambda x: jnp.clip(x, 0, 2) * x, lambda x: x * x),
+        (jax.scipy.special.erf, sp.erf),
+        (lambda x: jnp.log1p(x) + jnp.expm1(x), lambda x: sp.log(1 + x) + sp.exp(x) - 1),
+        (lambda x: jnp.arccosh(x + 2) + jnp.arcsinh(x) + jnp.arctanh(x / 2),
+         lambda x: sp.acosh(x + 2) + sp.asinh(x) + sp.atanh(x / 2)),
+        (lambda x: jnp.sinh(x) * jnp.cosh(x), lambda x: sp.sinh(x) * sp.cosh(x)),
+        (lambda x: jax.lax.cond(x > 0, jnp.sin, jnp.cos, x), sp.sin),
+        (lambda x: jnp.maximum(x, 0.2) * jnp.minimum(x, 3.0), lambda x: x * x),
+        (lambda x: jnp.where(x > 1, x, x**2), lambda x: x**2),
+        (lambda x: jnp.hypot(x, 2.0), lambda x: sp.sqrt(x * x + 4)),
+        (lambda x: jnp.linalg.norm(jnp.stack([x, x * x, 1.0 + 0.0 * x])), lambda x: sp.sqrt(x**2 + x**4 + 1)),
+        (lambda x: jnp.dot(jnp.stack([x, jnp.sin(x)]), jnp.stack([jnp.cos(x), x * x])),
+         lambda x: x * sp.cos(x) + sp.sin(x) * x**2),
+        (lambda x: jnp.exp2(x) * x, lambda x: 2**x * x),
+    ]
+
+
+def test_taylor_rules_against_sympy():
+    import sympy as sp
+
+    order, x0 = 6, 0.7
+    pairs = _elementary()
+    # y' = 1 makes y = x0 + t, so the auxiliary outputs' coefficients are f^(k)(x0) / k!.
+    series = jax.jit(lambda y0: _ode_series(lambda t, y: (jnp.ones_like(y), [f(y) for f, _ in pairs]),
+                                            jnp.zeros_like(y0), y0, order + 1)[1])
+    coefficients = series(jnp.asarray(x0))
+    x = sp.Symbol("x")
+    for i, (_, g) in enumerate(pairs):
+        expr = g(x)
+        expected = [float(sp.diff(expr, x, k).subs(x, sp.Rational(7, 10)).evalf(30)) / math.factorial(k)
+                    for k in range(order + 1)]
+        assert_rel(coefficients[i], np.array(expected), 1e-12, atol_scale=1.0, err_msg=f"function {i}: {expr}")
+
+
+def test_taylor_ode_recursion():
+    # y' = -y^2, y(0) = 1: y = 1 / (1 + t);  y' = cos(t) y: y = exp(sin t).
+    y, _ = _ode_series(lambda t, y: (-(y**2), y), jnp.asarray(0.0), jnp.asarray(1.0), 12)
+    assert_rel(y, (-1.0) ** np.arange(12), 1e-14)
+    y, _ = _ode_series(lambda t, y: (jnp.cos(t) * y, y), jnp.asarray(0.0), jnp.asarray(1.0), 6)
+    assert_rel(np.asarray(y) * np.array([1, 1, 2, 6, 24, 120]), [1, 1, 1, 0, -3, -8], 1e-13, atol_scale=1.0)
