@@ -30,6 +30,8 @@ from ._curve import Curve as Curve
 from ._curve import curve_on_implicit as curve_on_implicit
 from ._curve import curve_on_surface as curve_on_surface
 from ._curve import surface_normal as surface_normal
+from ._fit import FitResult as FitResult
+from ._fit import fit as fit
 from ._forward import ContactPoint as ContactPoint
 from ._forward import ForwardTrajectory as ForwardTrajectory
 from ._forward import RelativeCurvature as RelativeCurvature
@@ -38,16 +40,14 @@ from ._forward import contact_pose as contact_pose
 from ._forward import relative_curvature as relative_curvature
 from ._forward import roll_along as roll_along
 from ._forward import roll_forward as roll_forward
-from ._fit import FitResult as FitResult
-from ._fit import fit as fit
 from ._frame import Frame as Frame
 from ._frame import Invariants as Invariants
 from ._frame import SurfaceCurvatures as SurfaceCurvatures
 from ._frame import darboux_frame as darboux_frame
 from ._frame import invariants as invariants
 from ._frame import surface_curvatures as surface_curvatures
-from ._motion import Trajectory as Trajectory
 from ._motion import RollingErrors as RollingErrors
+from ._motion import Trajectory as Trajectory
 from ._motion import roll as roll
 from ._motion import rolling_errors as rolling_errors
 from ._partner import hermite_path as hermite_path

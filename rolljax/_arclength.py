@@ -17,7 +17,7 @@ Use them to pair two curves at equal arc length while their shapes change
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import jax
 import jax.numpy as jnp
@@ -30,7 +30,7 @@ from ._vector import norm
 Array = jax.Array
 
 
-@lru_cache(maxsize=None)
+@cache
 def _gauss_legendre(nodes: int) -> tuple[np.ndarray, np.ndarray]:
     x, w = np.polynomial.legendre.leggauss(nodes)
     return x, w

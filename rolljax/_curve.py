@@ -22,7 +22,7 @@ with respect to them, build the curve inside the function you differentiate.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable, Optional
+from typing import Any, Callable
 
 import jax
 import jax.numpy as jnp
@@ -58,8 +58,8 @@ class Curve:
 
     point: Callable[[Array], Array]
     normal: Callable[[Array], Array]
-    surface: Optional[Callable[[Array], Array]] = None
-    path: Optional[Callable[[Array], Array]] = None
+    surface: Callable[[Array], Array] | None = None
+    path: Callable[[Array], Array] | None = None
 
     def __post_init__(self) -> None:
         _checks.check_callable(self.point, "point")

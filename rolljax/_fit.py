@@ -13,7 +13,7 @@ Convergence: the global l2 norm of the gradient is at most ``tol``.
 
 from __future__ import annotations
 
-from typing import Any, Callable, NamedTuple, Optional
+from typing import Any, Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -65,8 +65,8 @@ def default_optimizer() -> optax.GradientTransformationExtraArgs:
     return optax.lbfgs(linesearch=optax.scale_by_backtracking_linesearch(max_backtracking_steps=30, store_grad=True))
 
 
-def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: Optional[optax.GradientTransformation] = None,
-        steps: int = 200, tol: float = 1e-10, callback: Optional[Callable[[int, float, PyTree], None]] = None,
+def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.GradientTransformation | None = None,
+        steps: int = 200, tol: float = 1e-10, callback: Callable[[int, float, PyTree], None] | None = None,
         chunk: int = 10) -> FitResult:
     r"""Minimise ``loss(params)`` with optax.
 

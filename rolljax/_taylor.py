@@ -35,7 +35,7 @@ batch with ``jax.vmap``.
   state ODE and of the pose together; compile time does not depend on
   ``order`` (about 3 s for ``examples.sphere_on_torus()`` on 2 cores, at any
   order; see ``benchmarks/README.md``); run time grows about linearly with
-  ``order`` (2x from order 1 to 10 for one state, 6x for 10,000 states).
+  ``order`` (3x from order 1 to 10 for one state, 4x for 10,000 states).
   :math:`\omega` is read off the rotation, :math:`[\omega]_\times = \dot R R^\top`,
   which is what (16) evaluates (see :mod:`rolljax._contact`); the reference
   method below uses (16) itself, and the tests compare the two.

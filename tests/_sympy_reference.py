@@ -249,7 +249,7 @@ def invariants_numeric(curve: SymDarboux, params: Sequence[sp.Symbol] = ()) -> N
 # --------------------------------------------------------------------------- the paper's contacts
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def viviani_symbolic():
     """Sec. V-B from the problem statement only: the curves (25), (30) and normals (28), (33).
 
@@ -266,7 +266,7 @@ def viviani_symbolic():
     return contact(fixed, moving), (big_r, v0, th, uu)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def viviani_numeric():
     """Numeric oracles: ``fixed(R, theta)``, ``moving(v0, u)``, ``omega(R, v0, sigma, theta, u)``.
 
@@ -281,7 +281,7 @@ def viviani_numeric():
     return fixed, moving, omega
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def disk_symbolic():
     """Sec. V-A from the problem statement: a circle of curvature k on the plane (normal +z),
     the rim of an upright disk of radius R (normal towards the centre), both by arc length."""

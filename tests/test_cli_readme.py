@@ -46,7 +46,7 @@ def _python_blocks(text):
 
 def test_readme_python_blocks_run():
     blocks = _python_blocks((ROOT / "README.md").read_text())
-    assert len(blocks) >= 3
+    assert len(blocks) >= 4
     spaces = []
     for block in blocks:
         namespace = {}
@@ -55,7 +55,8 @@ def test_readme_python_blocks_run():
     # the blocks assert their own checks (no slip, recovered parameters); make sure they ran to the end
     assert float(spaces[0]["errors"].slip.max()) < 1e-9
     assert np.asarray(spaces[1]["w_grid"]).shape == (3, 1000, 3)
-    assert spaces[2]["result"].converged
+    assert spaces[2]["d"].omega.shape == (7, 3) and spaces[2]["x"].shape == (4, 3)
+    assert spaces[3]["result"].converged
 
 
 def test_readme_commands():

@@ -1,12 +1,12 @@
 """Contact-path design: arc length, pairing, parameterized paths, loss terms, fit (issue 6)."""
 
+import warnings
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
 import pytest
-import warnings
-
 from scipy.integrate import quad as _scipy_quad
 from scipy.interpolate import BSpline
 

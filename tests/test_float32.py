@@ -52,6 +52,7 @@ CODE = textwrap.dedent(
 
 def _float64_reference():
     from catalogue import SURFACES
+
     from rolljax import examples, paths
 
     ts = jnp.linspace(0.05, 0.95, 32)

@@ -15,12 +15,12 @@ import functools
 import jax
 import jax.numpy as jnp
 import numpy as np
+from catalogue import SURFACES
+from helpers import assert_rel
 from hypothesis import given
 from hypothesis import strategies as st
 
 import rolljax
-from catalogue import SURFACES
-from helpers import assert_rel
 from rolljax import paths
 
 NAMES = sorted(SURFACES)

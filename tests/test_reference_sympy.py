@@ -12,17 +12,16 @@ from __future__ import annotations
 
 import functools
 
+import _sympy_reference as ref
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 import sympy as sp
+from helpers import assert_rel
 
 import rolljax
 from rolljax import examples, paths, surfaces
-
-import _sympy_reference as ref
-from helpers import assert_rel
 
 RTOL = 1e-12
 PI = np.pi
@@ -64,7 +63,7 @@ class Family:
         self.kernel = _kernel(lib_build)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _jit_batch(kernels):
     """One compiled function evaluating several vmapped kernels (one XLA compilation per test)."""
     return jax.jit(lambda args: [jax.vmap(k)(p, tt) for k, (p, tt) in zip(kernels, args)])
@@ -111,7 +110,7 @@ VIVIANI_PARAMS = [(1.0, 0.0), (0.5, 0.7), (2.3, -1.3), (1.7, 0.0), (0.8, 2.5)]
 N_POINTS = 24
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _viviani_lib():
     def one(big_r, v0, sigma, state):
         c = examples.viviani_paraboloid(big_r, v0)
@@ -130,7 +129,7 @@ def _viviani_points(n=N_POINTS):
     return theta, uu
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _viviani_case(big_r, v0, sigma=1.0):
     """(library outputs, oracle outputs) at N_POINTS states for one (R, v0, sigma)."""
     theta, uu = _viviani_points()
@@ -161,7 +160,7 @@ def test_viviani_invariants_and_omega(big_r, v0):
         assert np.max(np.abs(inv_b[:, 1])) < 1e-14  # a meridian (a plane section through the axis): geodesic
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _viviani_closed_form():
     return jax.jit(examples.viviani_paraboloid_closed_form)  # R, v0 traced: one compilation
 
@@ -235,7 +234,7 @@ def test_paper_29_34_35_equal_derived_invariants_symbolically():
 # =========================================================================== Sec. V-A (disk on a plane)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _disk_lib():
     def one(radius, k, sigma, state):
         c = examples.disk_on_plane(radius, k)
@@ -244,7 +243,7 @@ def _disk_lib():
     return jax.jit(jax.vmap(one))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _disk_closed_form():
     return jax.jit(examples.disk_on_plane_closed_form)
 
@@ -311,14 +310,14 @@ def _lib_sphere_surface(p):
     return surfaces.sphere(p[0], p[1:4])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sphere_line():
     # p = r, cx, cy, cz, u0, v0, du, dv
     return Family(8, lambda p: ref.curve_on_surface(_sym_sphere_surface(p), ref.line_path(p[4:6], p[6:8]), -1),
                   lambda p: rolljax.curve_on_surface(_lib_sphere_surface(p), paths.line(p[4:6], p[6:8]), -1))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sphere_bezier():
     # p = r, cx, cy, cz, then 4 control points (u, v)
     return Family(12, lambda p: ref.curve_on_surface(
@@ -326,7 +325,7 @@ def _sphere_bezier():
         lambda p: rolljax.curve_on_surface(_lib_sphere_surface(p), paths.bezier(p[4:12].reshape(4, 2)), -1))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sphere_circle():
     # p = r, cx, cy, cz, cu, cv, radius, rate, phase
     return Family(9, lambda p: ref.curve_on_surface(
@@ -341,7 +340,7 @@ def _great_circle_path(mod, incl, param):
     return (acos(mod.sin(incl) * mod.sin(param)), atan2(mod.cos(incl) * mod.sin(param), mod.cos(param)))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sphere_great_circle():
     # p = r, cx, cy, cz, inclination
     return Family(5, lambda p: ref.curve_on_surface(_sym_sphere_surface(p), _great_circle_path(sp, p[4], ref.t), -1),
@@ -422,7 +421,7 @@ def test_sphere_great_and_small_circles_kg():
 # ---- cylinder helices
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _cylinder(orientation):
     # p = r, u0, v0, du, dv
     return Family(5, lambda p: ref.curve_on_surface(ref.cylinder(p[0]), ref.line_path(p[1:3], p[3:5]), orientation),
@@ -451,7 +450,7 @@ def test_cylinder_helices():
 # ---- torus meridians and parallels
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _torus_line():
     # p = R, r, u0, v0, du, dv
     return Family(6, lambda p: ref.curve_on_surface(ref.torus(p[0], p[1]), ref.line_path(p[2:4], p[4:6]), 1),
@@ -492,7 +491,7 @@ def test_torus_meridians_and_parallels():
 # ---- plane curves
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _plane_bezier():
     # p = origin(3), a(3), b(3), 4 control points (8)
     return Family(17, lambda p: ref.curve_on_surface(ref.plane(p[0:3], p[3:6], p[6:9]),
@@ -501,7 +500,7 @@ def _plane_bezier():
                                                      paths.bezier(p[9:17].reshape(4, 2)), 1))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _plane_circle():
     # p = center(2), radius, rate, phase; the default plane z = 0, normal +z
     return Family(5, lambda p: ref.curve_on_surface(ref.plane((0, 0, 0), (1, 0, 0), (0, 1, 0)),
@@ -509,7 +508,7 @@ def _plane_circle():
                   lambda p: rolljax.curve_on_surface(surfaces.plane(), paths.circle(p[0:2], p[2], p[3], p[4]), 1))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _signed_curvature_3d():
     """kg of a curve in a plane with unit normal n: n . (P' x P'') / |P'|^3 (the classical formula)."""
     fam = _plane_bezier()
@@ -585,7 +584,7 @@ SURFACE_CASES = {
 }
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _surface_case(name):
     n_params, sym_surf, lib_surf, orientation, _, _ = SURFACE_CASES[name]
     syms = sp.symbols(f"p0:{n_params}", real=True) if n_params else ()

@@ -40,7 +40,7 @@ def sigma_b(t):
 STATE_B = jnp.array([0.4, 0.3])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def contact(name):
     """Example B, or a contact of catalogue surfaces along random paths.
 
@@ -201,7 +201,7 @@ def test_angular_acceleration_by_hand_example_b():
 # ---- 3. The Taylor polynomials predict the motion ---------------------------------------------
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _rolled(h):
     return rolljax.roll(contact("B"), STATE_B, sigma_b, h, steps=1, substeps=64)
 
