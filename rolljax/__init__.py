@@ -6,7 +6,8 @@ Trans. Robotics 26(2), 2010, in pure JAX: every function works under ``jax.jit``
 ``jax.vmap``, ``jax.grad`` and ``jax.jacfwd``.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from importlib.metadata import PackageNotFoundError as _PackageNotFoundError
+from importlib.metadata import version as _version
 
 from . import examples as examples
 from . import losses as losses
@@ -58,6 +59,6 @@ from ._taylor import motion_derivatives as motion_derivatives
 from ._taylor import point_derivatives as point_derivatives
 
 try:
-    __version__ = version("rolljax")
-except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = _version("rolljax")
+except _PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"

@@ -100,11 +100,19 @@ def arc_length_inverse(curve: Curve, t0: Array, s: Array, iterations: int = 8, p
         s: scalar arc length (negative goes backwards).
         iterations: Newton steps (quadratic convergence; 8 reaches float64
             precision from the linear first guess on smooth curves).
+        panels, nodes: the quadrature of each step, as in :func:`arc_length` (static ints).
 
     Returns:
         A scalar ``t``.  Differentiable in ``t0``, ``s`` and the curve's parameters;
         first derivatives are exact (implicit differentiation of ``s(t0, t) = s``),
         higher ones are not.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> circle = rolljax.Curve(lambda t: jnp.stack([2 * jnp.cos(t), 2 * jnp.sin(t), 0 * t]),
+        ...                        lambda t: jnp.array([0.0, 0.0, 1.0]))
+        >>> round(float(rolljax.arc_length_inverse(circle, 0.0, jnp.pi)), 4)  # radius 2: t = s / 2 = pi / 2
+        1.5708
     """
     _checks.as_curve(curve)
     _check_quadrature(panels, nodes)
@@ -136,10 +144,20 @@ def paired_states(contact, state0: Array, s: Array, iterations: int = 8, panels:
         contact: a :class:`~rolljax.Contact`.
         state0: ``(2,)``, the starting state.
         s: ``(n,)`` arc lengths (or a scalar, giving ``(2,)``).
+        iterations, panels, nodes: Newton steps and quadrature of :func:`arc_length_inverse` (static ints).
 
     Returns:
         ``(n, 2)`` (or ``(2,)``).  Differentiable in ``state0``, ``s`` and the
         curves' parameters, so the pairing follows the shapes while they are fitted.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces, paths
+        >>> line = rolljax.curve_on_surface(surfaces.plane(), paths.line([0.0, 0.0], [1.0, 0.0]))  # ds/dt = 1
+        >>> equator = rolljax.curve_on_surface(surfaces.sphere(2.0), paths.line([jnp.pi / 2, 0.0], [0.0, 1.0]), -1)
+        >>> state = rolljax.paired_states(rolljax.Contact(line, equator), [0.0, 0.0], jnp.pi)  # s = pi on both
+        >>> [round(float(x), 4) for x in state]  # the equator has ds'/dt = 2: t' = s / 2
+        [3.1416, 1.5708]
     """
     from ._checks import as_state
 

@@ -47,6 +47,15 @@ class Contact:
     The contact state is ``jnp.array([t_fixed, t_moving])``.  A contact is a
     pytree with no array leaves (its callables are static), so it can be passed
     to jitted functions and is not mapped over by ``jax.vmap``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces, paths
+        >>> line = rolljax.curve_on_surface(surfaces.plane(), paths.line([0.0, 0.0], [1.0, 0.0]))  # normal +z
+        >>> equator = rolljax.curve_on_surface(surfaces.sphere(2.0), paths.line([jnp.pi / 2, 0.0], [0.0, 1.0]), -1)
+        >>> ball = rolljax.Contact(fixed=line, moving=equator)  # a ball of radius 2 rolling along x
+        >>> [round(float(x), 4) + 0.0 for x in rolljax.angular_velocity(ball, [0.0, 0.0])]  # kn* e2 = +y / 2
+        [0.0, 0.5, 0.0]
     """
 
     fixed: Curve
@@ -150,6 +159,13 @@ def kinematics(contact: Contact, state: Array, sigma: Array = 1.0) -> Kinematics
 
     Returns:
         :class:`Kinematics`.
+
+    Example:
+        >>> import rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> kin = rolljax.kinematics(disk, [0.0, 0.0], 2.0)  # both curves by arc length, rolled at sigma = 2
+        >>> [[round(float(x), 4) + 0.0 for x in v] for v in (kin.omega_frame, kin.translation, kin.rates)]
+        [[0.0, 1.0, 1.0], [0.0, 0.0, 2.0], [2.0, 2.0]]
     """
     _check_contact(contact)
     state = _checks.as_state(state)
@@ -166,6 +182,16 @@ def induced_invariants(contact: Contact, state: Array) -> InducedInvariants:
     Args:
         contact: a :class:`Contact`.
         state: ``(2,)``, ``[t_fixed, t_moving]``.
+
+    Returns:
+        :class:`InducedInvariants` ``(kg, kn, tau_g)``, scalars.
+
+    Example:
+        >>> import rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> k = rolljax.induced_invariants(disk, [0.0, 0.0])  # A: kg = 0.5; B (rim, normal inward): kn' = 1/2
+        >>> [round(float(x), 4) + 0.0 for x in k]  # (0 - 0.5, 1/2 - 0, 0 - 0)
+        [-0.5, 0.5, 0.0]
     """
     return kinematics(contact, state, 1.0).induced
 
@@ -202,14 +228,45 @@ def angular_velocity_frame(contact: Contact, state: Array, sigma: Array = 1.0) -
 
     They are the coordinates of :func:`angular_velocity` along ``e1`` (the
     rolling direction), ``e2`` and ``e3`` (the common normal, so ``omega_z`` is
-    the spin rate).  Shape ``(3,)``.
+    the spin rate).
+
+    Args:
+        contact: a :class:`Contact`.
+        state: ``(2,)``, ``[t_fixed, t_moving]``.
+        sigma: scalar rolling speed ``ds/dt``.
+
+    Returns:
+        ``(3,)``, ``(omega_x, omega_y, omega_z)``.  ``jax.vmap`` over ``state`` (and ``sigma``) for a batch.
+
+    Example:
+        >>> import rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> w = rolljax.angular_velocity_frame(disk, [1.0, 1.0], 1.0)  # omega = e2/R + k e3 at every state
+        >>> [round(float(x), 4) + 0.0 for x in w]
+        [0.0, 0.5, 0.5]
     """
     return kinematics(contact, state, sigma).omega_frame
 
 
 def roll_and_spin(contact: Contact, state: Array, sigma: Array = 1.0) -> tuple[Array, Array]:
     """``(roll, spin)``: the tangential part ``omega_x e1 + omega_y e2`` and the normal
-    part ``omega_z e3`` of omega, both ``(3,)`` in A's coordinates.  ``roll + spin = omega``."""
+    part ``omega_z e3`` of omega, both ``(3,)`` in A's coordinates.  ``roll + spin = omega``.
+
+    Args:
+        contact: a :class:`Contact`.
+        state: ``(2,)``, ``[t_fixed, t_moving]``.
+        sigma: scalar rolling speed ``ds/dt``.
+
+    Returns:
+        ``(roll (3,), spin (3,))``, in A's coordinates.
+
+    Example:
+        >>> import rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> roll, spin = rolljax.roll_and_spin(disk, [0.0, 0.0], 1.0)  # e2 = +y (the axle), e3 = +z
+        >>> [round(float(x), 4) + 0.0 for x in roll], [round(float(x), 4) + 0.0 for x in spin]  # e2/R, k e3
+        ([0.0, 0.5, 0.0], [0.0, 0.0, 0.5])
+    """
     kin = kinematics(contact, state, sigma)
     w = kin.omega_frame
     fa = kin.frame_fixed
@@ -223,8 +280,21 @@ def moving_pose(contact: Contact, state: Array) -> tuple[Array, Array]:
     ``rotation = F_A F_B^T`` (``F`` has columns ``e1, e2, e3``) and
     ``translation = M_A - rotation @ M_B``.
 
+    Args:
+        contact: a :class:`Contact`.
+        state: ``(2,)``, ``[t_fixed, t_moving]``.
+
     Returns:
         ``(rotation (3, 3), translation (3,))``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> rotation, translation = rolljax.moving_pose(disk, [0.0, 0.0])  # upright disk, centre 2 above the origin
+        >>> bool(jnp.allclose(rotation, jnp.eye(3))), [round(float(x), 4) + 0.0 for x in translation]
+        (True, [0.0, 0.0, 2.0])
+        >>> [round(float(x), 4) + 0.0 for x in rotation @ jnp.array([0.0, 0.0, -2.0]) + translation]  # M_B -> M_A
+        [0.0, 0.0, 0.0]
     """
     kin = kinematics(contact, state, 1.0)
     return kin.rotation, kin.translation
@@ -249,6 +319,15 @@ def point_velocity(contact: Contact, state: Array, sigma: Array, point: Array) -
     Returns:
         ``(3,)``, in A's coordinates.  The material contact point has zero
         velocity (no slip).
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> v = lambda x: [round(float(c), 4) + 0.0 for c in rolljax.point_velocity(disk, [0.0, 0.0], 1.0, x)]
+        >>> v(jnp.array([0.0, 0.0, -2.0]))  # the rim point touching the plane at state 0 (B's coordinates)
+        [0.0, 0.0, 0.0]
+        >>> v(jnp.zeros(3))  # the centre moves at sigma e1, eq. (21)
+        [1.0, 0.0, 0.0]
     """
     point = _checks.check_array_shape(point, "point", (3,))
     kin = kinematics(contact, state, sigma)
@@ -264,7 +343,23 @@ def contact_rates(contact: Contact, state: Array, sigma: Array = 1.0) -> Array:
     """``d state / dt = [sigma / |L_t|, sigma / |L'_t|]`` from the no-slip pairing ``s = s'``.
 
     Each curve parameter advances at ``sigma`` divided by its curve's speed
-    ``ds/dt``.  Shape ``(2,)``.
+    ``ds/dt``.
+
+    Args:
+        contact: a :class:`Contact`.
+        state: ``(2,)``, ``[t_fixed, t_moving]``.
+        sigma: scalar rolling speed ``ds/dt``.
+
+    Returns:
+        ``(2,)``, ``d state / dt``.  ``jax.vmap`` over ``state`` (and ``sigma``) for a batch.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces, paths
+        >>> line = rolljax.curve_on_surface(surfaces.plane(), paths.line([0.0, 0.0], [1.0, 0.0]))  # speed 1
+        >>> equator = rolljax.curve_on_surface(surfaces.sphere(2.0), paths.line([jnp.pi / 2, 0.0], [0.0, 1.0]), -1)
+        >>> [round(float(x), 4) for x in rolljax.contact_rates(rolljax.Contact(line, equator), [0.0, 0.0], 3.0)]
+        [3.0, 1.5]
     """
     return kinematics(contact, state, sigma).rates
 

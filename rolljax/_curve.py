@@ -79,6 +79,21 @@ def surface_normal(surface: Callable, uv: Array, orientation: int = 1) -> Array:
     Singular means ``|S_u x S_v| <= eps |S_u| |S_v|`` (machine epsilon of the
     dtype): a vanishing partial derivative, as at the pole of a sphere's
     latitude-longitude chart, or parallel partials.
+
+    Args:
+        surface: ``surface(uv) -> (3,)``.
+        uv: parameter point, shape ``(2,)``.
+        orientation: ``+1`` or ``-1``, the sign of the normal.
+
+    Returns:
+        ``(3,)``, the unit normal (NaN at a singular point).
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> sphere, uv = rolljax.surfaces.sphere(1.0), jnp.array([0.7, 0.3])
+        >>> n = rolljax.surface_normal(sphere, uv)  # the unit sphere's outward normal is the point itself
+        >>> bool(jnp.allclose(n, sphere(uv), atol=1e-6)), bool(jnp.allclose(rolljax.surface_normal(sphere, uv, -1), -n))
+        (True, True)
     """
     uv = _checks.check_array_shape(uv, "uv", (2,))
 

@@ -485,6 +485,14 @@ def relative_curvature(fixed_surface: Surface, moving_surface: Surface, contact:
 
     Returns:
         :class:`RelativeCurvature`.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces
+        >>> c = rolljax.ContactPoint(jnp.zeros(2), jnp.array([jnp.pi / 2, 0.0]), 0.3)
+        >>> rel = rolljax.relative_curvature(surfaces.plane(), surfaces.sphere(2.0), c)  # S_A = 0, S_B = I / r
+        >>> [[round(float(x), 4) + 0.0 for x in row] for row in rel.matrix], round(float(rel.rcond), 4)
+        ([[0.5, 0.0], [0.0, 0.5]], 1.0)
     """
     c, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
     return _relative(ga, gb, c.angle)
@@ -499,8 +507,21 @@ def contact_pose(fixed_surface: Surface, moving_surface: Surface, contact: Conta
     :math:`n`).  The contact points and normals coincide, and B's reference
     direction is A's turned by :math:`\psi` about the normal.
 
+    Args:
+        fixed_surface, moving_surface: ``surface(uv) -> (3,)``, A in A's and B in B's coordinates.
+        contact: a :class:`ContactPoint`.
+        fixed_orientation, moving_orientation: the normals' signs (see :func:`roll_forward`).
+
     Returns:
         ``(rotation (3, 3), translation (3,))``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces
+        >>> c = rolljax.ContactPoint(jnp.zeros(2), jnp.array([jnp.pi / 2, 0.0]), 0.3)  # B's point (1, 0, 0)
+        >>> rotation, translation = rolljax.contact_pose(surfaces.plane(), surfaces.sphere(1.0), c)
+        >>> [round(float(x), 4) + 0.0 for x in translation]  # the ball's centre sits 1 above the contact, any angle
+        [0.0, 0.0, 1.0]
     """
     c, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
     return _pose(ga, gb, c.angle)
@@ -516,8 +537,24 @@ def contact_angle(fixed_surface: Surface, moving_surface: Surface, uv_fixed: Arr
     should map B's normal onto A's (not checked; otherwise this is the angle
     of the projection).
 
+    Args:
+        fixed_surface, moving_surface: ``surface(uv) -> (3,)``, A in A's and B in B's coordinates.
+        uv_fixed: ``(2,)``, the contact's parameters on A.
+        uv_moving: ``(2,)``, the contact's parameters on B.
+        rotation: ``(3, 3)``, B's orientation, ``x_A = rotation @ x_B + translation``.
+        fixed_orientation, moving_orientation: the normals' signs (see :func:`roll_forward`).
+
     Returns:
         ``()``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces
+        >>> R = jnp.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])  # x -> -z, y -> x, z -> -y
+        >>> # at B's point (1, 0, 0): normal -x -> +z (A's), reference direction S_u/|S_u| = -z -> +y = A's t2
+        >>> round(float(rolljax.contact_angle(surfaces.plane(), surfaces.sphere(1.0), jnp.zeros(2),
+        ...                                   jnp.array([jnp.pi / 2, 0.0]), R)), 4)  # psi = pi / 2
+        1.5708
     """
     rotation = _checks.check_array_shape(rotation, "rotation", (3, 3))
     contact = ContactPoint(uv_fixed, uv_moving, jnp.zeros((), rotation.dtype))

@@ -168,6 +168,14 @@ def darboux_frame(curve: Curve, t: Array) -> Frame:
     Raises:
         ValueError: on wrong shapes; when called eagerly, also where the speed is
         zero or the normal degenerates (under ``jit``/``vmap`` those points give NaN).
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> circle = rolljax.Curve(lambda t: jnp.stack([jnp.cos(t), jnp.sin(t), 0.0 * t]),
+        ...                        lambda t: jnp.array([0.0, 0.0, 1.0]))  # unit circle in the plane, normal +z
+        >>> f = rolljax.darboux_frame(circle, 0.0)  # at (1, 0, 0): e1 = +y, e2 = e3 x e1 = -x, towards the centre
+        >>> [[round(float(x), 4) + 0.0 for x in v] for v in f]
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
     """
     t = _checks.as_float_scalar(t, "t")
     frame, inv = _frame_and_invariants_jit(_checks.as_curve(curve), t)

@@ -217,6 +217,13 @@ def rolling_errors(contact: Contact, state0: Array, sigma: Sigma, duration: floa
 
     Returns:
         :class:`RollingErrors`.
+
+    Example:
+        >>> import rolljax
+        >>> disk = rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5)
+        >>> err = rolljax.rolling_errors(disk, [0.0, 0.0], 1.0, duration=2.0, steps=10)  # omega of eq. (16)
+        >>> bool(err.slip.max() < 1e-4), bool(err.gap.max() < 1e-4), bool(err.frame.max() < 1e-4)
+        (True, True, True)
     """
     _check_contact(contact)
     state0 = _checks.as_state(state0, "state0")

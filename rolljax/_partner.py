@@ -193,6 +193,11 @@ def partner_rates(fixed_surface: Surface, fixed_path: Callable[[Array], Array], 
     (``jax.vmap`` over the samples).  The arguments are those of the ``roll_along``
     call that produced ``trajectory`` (see :func:`partner_curve`).
 
+    Args:
+        fixed_surface, fixed_path, moving_surface: as given to ``roll_along``.
+        trajectory: the :class:`~rolljax.ForwardTrajectory` it returned.
+        spin, fixed_orientation, moving_orientation: as given to ``roll_along``.
+
     Returns:
         ``(rates, accelerations)``, each ``(n, 2)`` for the ``n = steps + 1`` samples:
         :math:`d\,uv_B/dt` (equal to ``trajectory.uv_moving_rate``) and

@@ -51,6 +51,22 @@ def disk_on_plane(radius: float | Array = 1.0, curvature: float | Array = 0.0) -
 
     Invariants: L has ``kg = k``, ``kn = tau_g = 0``; L' has ``kn' = 1/R``,
     ``kg' = tau_g' = 0`` (eqs. 18-19).  So :math:`\omega = \sigma(e_2/R + k e_3)`.
+
+    Args:
+        radius: scalar, the disk's radius ``R > 0``.
+        curvature: scalar, the curvature ``k`` of L (``0``: a straight line).
+
+    Returns:
+        A :class:`~rolljax.Contact`.  Both curves are by arc length, so the states
+        ``[s, s]`` are the no-slip pairing from ``[0, 0]``.
+
+    Example:
+        >>> import rolljax
+        >>> kin = rolljax.kinematics(rolljax.examples.disk_on_plane(radius=2.0, curvature=0.5), [1.0, 1.0], 2.0)
+        >>> [round(float(x), 4) + 0.0 for x in kin.invariants_moving]  # speed, kg', kn' = 1/R, tau_g'
+        [1.0, 0.0, 0.5, 0.0]
+        >>> [round(float(x), 4) + 0.0 for x in kin.omega_frame]  # sigma (0, 1/R, k) along (e1, e2, e3)
+        [0.0, 1.0, 1.0]
     """
     _checks.check_positive(radius, "radius")
 
@@ -87,7 +103,27 @@ class DiskClosedForm(NamedTuple):
 
 
 def disk_on_plane_closed_form(radius: float, curvature: float, s: Array, sigma: Array = 1.0) -> DiskClosedForm:
-    """Closed forms of Sec. V-A at arc length ``s``: the frame, omega (corrected and as printed in (20))."""
+    """Closed forms of Sec. V-A at arc length ``s``: the frame, omega (corrected and as printed in (20)).
+
+    Args:
+        radius: scalar, the disk's radius ``R``.
+        curvature: scalar, the curvature ``k`` of L.
+        s: scalar arc length (or an array, see Returns).
+        sigma: scalar rolling speed ``ds/dt``.
+
+    Returns:
+        A :class:`DiskClosedForm`; each field is a vector of shape ``(3,)`` in A's
+        coordinates (``(3,) + s.shape``, components first, for an array ``s``).
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> cf = rolljax.examples.disk_on_plane_closed_form(2.0, 0.5, 1.0, sigma=1.5)
+        >>> disk = rolljax.examples.disk_on_plane(2.0, 0.5)
+        >>> bool(jnp.allclose(cf.omega, rolljax.angular_velocity(disk, [1.0, 1.0], 1.5), atol=1e-5))
+        True
+        >>> [round(float(x), 4) + 0.0 for x in cf.omega - cf.omega_printed]  # the erratum in (20): 2 sigma k e3
+        [0.0, 0.0, 1.5]
+    """
     th = curvature * s
     e1 = jnp.stack([jnp.cos(th), jnp.sin(th), 0.0 * th])
     e2 = jnp.stack([-jnp.sin(th), jnp.cos(th), 0.0 * th])
@@ -110,6 +146,21 @@ def viviani_paraboloid(radius: float | Array = 1.0, v0: float | Array = 0.0) -> 
     the paper's normal (33), B is the region *below* the paraboloid, and in the
     pose where the frames coincide the two bodies may overlap away from the
     contact point: the example is a kinematic one.
+
+    Args:
+        radius: scalar, the cylinder's radius ``R > 0``.
+        v0: scalar, the offset :math:`v_0` of the parabola L' (``0``: a meridian).
+
+    Returns:
+        A :class:`~rolljax.Contact`, with state ``(theta, u)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> kin = rolljax.kinematics(rolljax.examples.viviani_paraboloid(radius=1.5, v0=0.0), [jnp.pi, 0.0])
+        >>> round(float(kin.invariants_fixed.speed), 4)  # ds/dtheta = R sqrt(1 + cos^2(theta/2)) = R at theta = pi
+        1.5
+        >>> [round(float(x), 4) + 0.0 for x in kin.invariants_moving]  # the vertex, normal -z: kn' = -1
+        [1.0, 0.0, -1.0, 0.0]
     """
     _checks.check_positive(radius, "radius")
 
@@ -144,7 +195,29 @@ class VivianiClosedForm(NamedTuple):
 
 
 def viviani_paraboloid_closed_form(radius: float, v0: float, theta: Array, u: Array) -> VivianiClosedForm:
-    """The paper's closed forms (26), (29), (31), (34), (35) for :func:`viviani_paraboloid`."""
+    """The paper's closed forms (26), (29), (31), (34), (35) for :func:`viviani_paraboloid`.
+
+    Args:
+        radius: scalar, the cylinder's radius ``R``.
+        v0: scalar, the parabola's offset :math:`v_0`.
+        theta: the parameter of L (scalar or array).
+        u: the parameter of L' (scalar or array, broadcast with ``theta``).
+
+    Returns:
+        A :class:`VivianiClosedForm`.  The fields of L have the shape of ``theta``, those
+        of L' the shape of ``u``; ``omega_frame`` is ``(3,)`` plus their broadcast shape
+        (components first).
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import examples
+        >>> kin = rolljax.kinematics(examples.viviani_paraboloid(1.5, 0.3), [1.0, 0.5])  # at (theta, u) = (1, 0.5)
+        >>> cf = examples.viviani_paraboloid_closed_form(1.5, 0.3, 1.0, 0.5)
+        >>> bool(jnp.allclose(kin.omega_frame, cf.omega_frame, atol=1e-5))  # (35)
+        True
+        >>> round(float(kin.invariants_fixed.speed), 4), round(float(cf.speed_fixed), 4)  # (26), corrected
+        (1.9957, 1.9957)
+    """
     R = radius
     c = jnp.cos(0.5 * theta)
     q = 1.0 + c**2
@@ -173,6 +246,21 @@ def sphere_on_torus(major_radius: float = 2.0, minor_radius: float = 0.7, radius
 
     Both curves are parameterized by ``t`` (not arc length); the state is
     ``(t_fixed, t_moving)``.
+
+    Args:
+        major_radius: scalar, the torus's major radius (centre to tube axis).
+        minor_radius: scalar, the torus's tube radius.
+        radius: scalar, the ball's radius.
+
+    Returns:
+        A :class:`~rolljax.Contact`.
+
+    Example:
+        >>> import rolljax
+        >>> c = rolljax.examples.sphere_on_torus(radius=0.4)
+        >>> inv = rolljax.invariants(c.moving, 0.7)  # on a ball with the inward normal: kn' = 1/radius, tau_g' = 0
+        >>> round(float(inv.kn), 4), round(float(inv.tau_g), 4) + 0.0
+        (2.5, 0.0)
     """
     torus = surfaces.torus(major_radius, minor_radius)
     ball = surfaces.sphere(radius)

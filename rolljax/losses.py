@@ -42,6 +42,24 @@ def kinematics_at(contact: Contact, states: Array, sigma: float | Array = 1.0) -
 
     Every field has a leading axis of length ``n``.  Compute it once per loss and pass it
     to :func:`omega_tracking` and :func:`spin`.
+
+    Args:
+        contact: a :class:`~rolljax.Contact`.
+        states: ``(n, 2)``, the stations ``[t_fixed, t_moving]``, usually
+            :func:`rolljax.paired_states`.
+        sigma: scalar, the rolling speed ``ds/dt``.
+
+    Returns:
+        A batched :class:`~rolljax.Kinematics`: ``omega`` and ``omega_frame`` are ``(n, 3)``,
+        ``rotation`` ``(n, 3, 3)``, each invariant ``(n,)``, and so on.
+
+    Example:
+        >>> import jax.numpy as jnp
+        >>> from rolljax import examples, losses
+        >>> disk = examples.disk_on_plane(radius=2.0, curvature=0.5)  # both curves by arc length
+        >>> kin = losses.kinematics_at(disk, jnp.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]), sigma=2.0)
+        >>> kin.omega.shape, [round(float(x), 4) + 0.0 for x in kin.omega_frame[1]]  # sigma (0, 1/R, k)
+        ((3, 3), [0.0, 1.0, 1.0])
     """
     _check_contact(contact)
     states = _checks.check_array_shape(states, "states", (None, 2))
@@ -66,6 +84,22 @@ def omega_tracking(kin: Kinematics, target: Array, part: str = "all", frame: str
             ``"spin"``, the normal part :math:`\omega_z e_3`.
         frame: ``"fixed"``, omega in A's coordinates; or ``"darboux"``, its components
             :math:`(\omega_x, \omega_y, \omega_z)` along ``(e1, e2, e3)`` (eq. 15).
+
+    Returns:
+        A scalar, ``0`` when omega matches the target at every station.
+
+    Example:
+        >>> import jax.numpy as jnp
+        >>> from rolljax import examples, losses
+        >>> states = jnp.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])
+        >>> kin = losses.kinematics_at(examples.disk_on_plane(radius=1.0, curvature=0.5), states)
+        >>> float(losses.omega_tracking(kin, kin.omega))  # omega against itself
+        0.0
+        >>> [round(float(losses.omega_tracking(kin, jnp.zeros((3, 3)), part=p)), 4) for p in ("roll", "spin")]
+        [1.0, 0.25]
+
+        Against a zero target, the disk's roll part :math:`e_2/R` gives :math:`1/R^2` and its
+        spin part :math:`k e_3` gives :math:`k^2` (:func:`rolljax.examples.disk_on_plane`).
     """
     if part not in _PARTS:
         raise ValueError(f"`part` must be one of {_PARTS}, got {part!r}.")
@@ -89,6 +123,21 @@ def spin(kin: Kinematics) -> Array:
     r"""Mean squared spin per unit rolling speed, :math:`\frac1n\sum_k (k_g'-k_g)^2` over the stations.
 
     Zero exactly for pure rolling (Corollary 1, eq. 17: :math:`k_g = k_g'`).
+
+    Args:
+        kin: the kinematics at ``n`` stations, from :func:`kinematics_at` (its ``sigma``
+            does not enter).
+
+    Returns:
+        A scalar, :math:`\ge 0`.
+
+    Example:
+        >>> import jax.numpy as jnp
+        >>> from rolljax import examples, losses
+        >>> states = jnp.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])
+        >>> [round(float(losses.spin(losses.kinematics_at(examples.disk_on_plane(2.0, k), states))), 4) + 0.0
+        ...  for k in (0.0, 0.5)]  # a straight path: pure rolling; a circle: kg' - kg = -k
+        [0.0, 0.25]
     """
     return jnp.mean(_check_kin(kin).induced.kg ** 2)
 
@@ -99,6 +148,23 @@ def arc_length_mismatch(fixed: Curve, moving: Curve, fixed_span: Sequence[float]
 
     ``fixed_span = (t0, t1)`` on ``fixed``, ``moving_span`` on ``moving``: rolling without
     slip covers equal arc lengths on both (``s = s'``).
+
+    Args:
+        fixed: the :class:`~rolljax.Curve` L on A.
+        moving: the :class:`~rolljax.Curve` L' on B.
+        fixed_span: ``(2,)``, ``(t0, t1)``, the parameter interval on ``fixed``.
+        moving_span: ``(2,)``, the parameter interval on ``moving``.
+
+    Returns:
+        A scalar, differentiable in the spans and the curves' parameters.
+
+    Example:
+        >>> import jax
+        >>> from rolljax import examples, losses
+        >>> disk = examples.disk_on_plane(radius=2.0, curvature=0.5)  # both curves by arc length
+        >>> mismatch = jax.jit(losses.arc_length_mismatch)  # jit: one compilation instead of many small ones
+        >>> round(float(mismatch(disk.fixed, disk.moving, (0.0, 3.0), (1.0, 2.0))), 4)  # lengths 3 and 1: (3 - 1)^2
+        4.0
     """
     a = _checks.check_array_shape(fixed_span, "fixed_span", (2,))
     b = _checks.check_array_shape(moving_span, "moving_span", (2,))
@@ -109,7 +175,23 @@ def orientation_error(rotation: Array, target: Array) -> Array:
     r"""Squared rotation angle between two orientations, :math:`\theta^2` with
     :math:`R_t^\top R = \exp(\theta [a]_\times)`, computed as
     :math:`\theta = \operatorname{atan2}(|\mathrm{vee}(M - M^\top)|/2, (\operatorname{tr} M - 1)/2)`,
-    :math:`M = R_t^\top R` (accurate near 0 and near :math:`\pi`; gradient finite at 0)."""
+    :math:`M = R_t^\top R` (accurate near 0 and near :math:`\pi`; gradient finite at 0).
+
+    Args:
+        rotation: ``(3, 3)``, the rotation matrix :math:`R`.
+        target: ``(3, 3)``, the target rotation matrix :math:`R_t`.
+
+    Returns:
+        A scalar, :math:`\theta^2` with :math:`\theta \in [0, \pi]`.
+
+    Example:
+        >>> import jax.numpy as jnp
+        >>> from rolljax import losses
+        >>> c, s = jnp.cos(0.3), jnp.sin(0.3)
+        >>> Rz = jnp.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # 0.3 rad about z
+        >>> [round(float(losses.orientation_error(R, jnp.eye(3))), 4) for R in (Rz, jnp.diag(jnp.array([1.0, -1, -1])))]
+        [0.09, 9.8696]
+    """
     R = _checks.check_array_shape(rotation, "rotation", (3, 3))
     T = _checks.check_array_shape(target, "target", (3, 3))
     M = T.T @ R
@@ -124,7 +206,21 @@ def orientation_error(rotation: Array, target: Array) -> Array:
 
 
 def position_error(point: Array, target: Array) -> Array:
-    """Squared distance ``|point - target|^2`` (any equal shapes)."""
+    """Squared distance ``|point - target|^2`` (any equal shapes).
+
+    Args:
+        point: an array, e.g. ``(3,)``, such as B's position.
+        target: an array of the same shape.
+
+    Returns:
+        A scalar, the sum of the squared differences over all entries.
+
+    Example:
+        >>> import jax.numpy as jnp
+        >>> from rolljax import losses
+        >>> float(losses.position_error(jnp.array([1.0, 2.0, 2.0]), jnp.zeros(3)))  # 1 + 4 + 4
+        9.0
+    """
     return jnp.sum((jnp.asarray(point) - jnp.asarray(target)) ** 2)
 
 
@@ -132,6 +228,21 @@ def smoothness(control_points: Array) -> Array:
     r"""Sum of squared second differences of a control polygon, :math:`\sum_i |P_{i+1} - 2P_i + P_{i-1}|^2`.
 
     ``control_points``: ``(n, d)`` with ``n >= 3``.  Penalises kinks in Bezier and B-spline paths.
+
+    Args:
+        control_points: ``(n, d)`` with ``n >= 3``, e.g. the control points of
+            :func:`rolljax.paths.bezier` or :func:`rolljax.paths.bspline`.
+
+    Returns:
+        A scalar, ``0`` exactly for evenly spaced points on a straight line.
+
+    Example:
+        >>> import jax.numpy as jnp
+        >>> from rolljax import losses
+        >>> float(losses.smoothness(jnp.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [3.0, 3.0]])))  # straight, even
+        0.0
+        >>> float(losses.smoothness(jnp.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])))  # one kink: |(-1, 1)|^2
+        2.0
     """
     P = jnp.asarray(control_points)
     if P.ndim != 2 or P.shape[0] < 3:
@@ -140,7 +251,24 @@ def smoothness(control_points: Array) -> Array:
 
 
 def length(curve: Curve, t0: float | Array, t1: float | Array) -> Array:
-    r"""The arc length of ``curve`` from ``t0`` to ``t1`` (a regulariser favouring short paths)."""
+    r"""The arc length of ``curve`` from ``t0`` to ``t1`` (a regulariser favouring short paths).
+
+    Args:
+        curve: a :class:`~rolljax.Curve`.
+        t0, t1: scalar parameters.
+
+    Returns:
+        A scalar (negative if ``t1 < t0``), :func:`rolljax.arc_length`; differentiable in
+        ``t0``, ``t1`` and the curve's parameters.
+
+    Example:
+        >>> import jax, jax.numpy as jnp, rolljax
+        >>> from rolljax import losses, paths, surfaces
+        >>> straight = paths.bezier(jnp.array([[0.0, 0.0], [0.6, 0.8], [3.0, 4.0]]))  # collinear control points
+        >>> curve = rolljax.curve_on_surface(surfaces.plane(), straight)  # (u, v, 0)
+        >>> round(float(jax.jit(losses.length)(curve, 0.0, 1.0)), 4)  # a straight segment: the distance |(3, 4)|
+        5.0
+    """
     return arc_length(curve, t0, t1)
 
 

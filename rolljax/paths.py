@@ -26,6 +26,15 @@ def line(start: Sequence[float] | Array, direction: Sequence[float] | Array) -> 
     Args:
         start: ``(2,)``, the point at ``t = 0``.
         direction: ``(2,)``, the velocity :math:`dp/dt` (must be nonzero).
+
+    Returns:
+        ``path(t) -> (2,)``, for a scalar ``t``.
+
+    Example:
+        >>> import rolljax
+        >>> p = rolljax.paths.line((1.0, 2.0), (3.0, -1.0))
+        >>> [float(x) for x in p(2.0)]  # p0 + 2 d
+        [7.0, 0.0]
     """
     p0 = _checks.check_array_shape(start, "start", (2,))
     d = _checks.check_array_shape(direction, "direction", (2,))
@@ -47,6 +56,17 @@ def circle(center: Sequence[float] | Array, radius: float | Array, rate: float |
         radius: ``r > 0``.
         rate: angular rate :math:`\omega` (``t`` is the angle for the default 1).
         phase: :math:`\phi`, the angle at ``t = 0``.
+
+    Returns:
+        ``path(t) -> (2,)``, for a scalar ``t``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> p = rolljax.paths.circle((1.0, 0.0), 2.0, rate=2.0)
+        >>> round(float(jnp.linalg.norm(p(0.3) - jnp.array([1.0, 0.0]))), 4)  # the radius
+        2.0
+        >>> [round(float(x), 4) + 0.0 for x in p(jnp.pi / 4)]  # angle 2 t = pi / 2: c + (0, r)
+        [1.0, 2.0]
     """
     c = _checks.check_array_shape(center, "center", (2,))
     _checks.check_positive(radius, "radius")
@@ -64,6 +84,17 @@ def bezier(control_points: Array) -> Path:
     Args:
         control_points: shape ``(n + 1, 2)``, ``n >= 1``.  The path starts at the
             first and ends at the last control point.  Differentiable in them.
+
+    Returns:
+        ``path(t) -> (2,)``, for a scalar ``t``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> p = rolljax.paths.bezier(jnp.array([[0.0, 0.0], [1.0, 2.0], [2.0, 0.0]]))
+        >>> [float(x) for x in p(0.0)], [float(x) for x in p(1.0)]  # first and last control points
+        ([0.0, 0.0], [2.0, 0.0])
+        >>> [float(x) for x in p(0.5)]  # (P0 + 2 P1 + P2) / 4
+        [1.0, 1.0]
     """
     cp = jnp.asarray(control_points)
     if cp.ndim != 2 or cp.shape[1] != 2 or cp.shape[0] < 2:
@@ -84,6 +115,11 @@ def with_ends(start: Sequence[float] | Array, interior: Array, end: Sequence[flo
 
     Returns:
         ``(m + 2, 2)``, for :func:`bezier` or :func:`bspline`.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> rolljax.paths.with_ends((0.0, 0.0), jnp.array([[1.0, 1.0]]), (2.0, 0.0)).tolist()
+        [[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]]
     """
     a = _checks.check_array_shape(start, "start", (2,))
     b = _checks.check_array_shape(end, "end", (2,))
@@ -103,6 +139,17 @@ def bspline(control_points: Array, degree: int = 3) -> Path:
     Args:
         control_points: ``(n, 2)`` with ``n >= degree + 1``.
         degree: the polynomial degree ``k >= 1`` (static).
+
+    Returns:
+        ``path(t) -> (2,)``, for a scalar ``t``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> p = rolljax.paths.bspline(jnp.array([[0.0, 0.0], [1.0, 2.0], [3.0, 2.0], [4.0, 0.0]]))  # the cubic Bezier
+        >>> [round(float(x), 4) for x in p(0.5)]  # (P0 + 3 P1 + 3 P2 + P3) / 8
+        [2.0, 1.5]
+        >>> [float(x) for x in p(1.0)]  # clamped: ends at the last control point
+        [4.0, 0.0]
     """
     cp = jnp.asarray(control_points)
     if not isinstance(degree, int) or degree < 1:

@@ -45,6 +45,22 @@ def plane(origin: Sequence[float] | Array = (0.0, 0.0, 0.0), u_axis: Sequence[fl
 
     Domain: all of :math:`\mathbb{R}^2`.  Normal :math:`S_u \times S_v = a \times b`
     (``+z`` for the defaults).  ``a`` and ``b`` need not be orthogonal or unit.
+
+    Args:
+        origin: ``(3,)``, the point :math:`o` at ``uv = (0, 0)``.
+        u_axis: ``(3,)``, the vector :math:`a = S_u`.
+        v_axis: ``(3,)``, the vector :math:`b = S_v`.
+
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> s = rolljax.surfaces.plane(origin=(0.0, 0.0, 1.0), u_axis=(2.0, 0.0, 0.0))
+        >>> [float(x) for x in s(jnp.array([1.0, 3.0]))]  # o + 1 a + 3 b
+        [2.0, 3.0, 1.0]
+        >>> [float(x) + 0.0 for x in rolljax.surface_normal(s, jnp.array([1.0, 3.0]))]  # along a x b
+        [0.0, 0.0, 1.0]
     """
     o, a, b = _vec3(origin, "origin"), _vec3(u_axis, "u_axis"), _vec3(v_axis, "v_axis")
 
@@ -61,6 +77,21 @@ def sphere(radius: float | Array = 1.0, center: Sequence[float] | Array = (0.0, 
     ``u`` is the colatitude in :math:`(0, \pi)`, ``v`` the longitude.  Normal
     :math:`S_u \times S_v = r^2 \sin u \cdot` outward radial: **outward** for
     ``0 < u < pi``.  The poles ``u = 0, pi`` are singular points of the chart.
+
+    Args:
+        radius: scalar, the radius :math:`r > 0`.
+        center: ``(3,)``, the center :math:`c`.
+
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> s = rolljax.surfaces.sphere(2.0, center=(0.0, 0.0, 1.0))
+        >>> [round(float(x), 4) + 0.0 for x in s(jnp.array([jnp.pi / 2, 0.0]))]  # c + r (1, 0, 0)
+        [2.0, 0.0, 1.0]
+        >>> round(float(rolljax.surface_curvatures(s, jnp.array([1.0, 0.5])).gaussian), 4)  # 1 / r^2
+        0.25
     """
     _checks.check_positive(radius, "radius")
     c = _vec3(center, "center")
@@ -77,6 +108,20 @@ def cylinder(radius: float | Array = 1.0) -> Surface:
 
     Domain: ``u`` the angle (any), ``v`` the height (any).  Normal
     :math:`S_u \times S_v = r(\cos u, \sin u, 0)`: **outward**.
+
+    Args:
+        radius: scalar, the radius :math:`r > 0`.
+
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> s, uv = rolljax.surfaces.cylinder(2.0), jnp.array([jnp.pi / 2, 3.0])
+        >>> [round(float(x), 4) + 0.0 for x in s(uv)], [round(float(x), 4) + 0.0 for x in rolljax.surface_normal(s, uv)]
+        ([0.0, 2.0, 3.0], [0.0, 1.0, 0.0])
+        >>> round(float(rolljax.surface_curvatures(s, uv).gaussian), 4) + 0.0  # developable
+        0.0
     """
     _checks.check_positive(radius, "radius")
 
@@ -95,6 +140,20 @@ def cone(half_angle: float | Array = 0.5) -> Surface:
     the singular apex), ``0 < alpha < pi/2`` the half-angle.  Normal
     :math:`S_u\times S_v = v\sin\alpha(\cos\alpha\cos u, \cos\alpha\sin u, -\sin\alpha)`:
     **outward** (away from the axis) for ``v > 0``.
+
+    Args:
+        half_angle: scalar, the half-angle :math:`\alpha` in radians, ``0 < alpha < pi/2``.
+
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> s, uv = rolljax.surfaces.cone(jnp.pi / 6), jnp.array([0.0, 2.0])
+        >>> [round(float(x), 4) + 0.0 for x in rolljax.surface_normal(s, uv)]  # (cos a, 0, -sin a)
+        [0.866, 0.0, -0.5]
+        >>> round(float(rolljax.surface_curvatures(s, uv).gaussian), 4) + 0.0  # developable
+        0.0
     """
     _checks.check_positive(half_angle, "half_angle")
 
@@ -113,6 +172,21 @@ def torus(major_radius: float | Array = 2.0, minor_radius: float | Array = 0.5) 
     equator); both angles, any value.  Normal
     :math:`S_u\times S_v = r(R + r\cos v)(\cos v\cos u, \cos v\sin u, \sin v)`:
     **outward** (away from the tube's core circle) when ``R > r``.
+
+    Args:
+        major_radius: scalar, :math:`R > 0`, the radius of the tube's core circle.
+        minor_radius: scalar, :math:`r > 0`, the radius of the tube.
+
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> s = rolljax.surfaces.torus(2.0, 0.5)
+        >>> [round(float(x), 4) + 0.0 for x in rolljax.surface_normal(s, jnp.array([0.0, 0.0]))]  # outward
+        [1.0, 0.0, 0.0]
+        >>> round(float(rolljax.surface_curvatures(s, jnp.array([0.7, 0.0])).gaussian), 4)  # 1 / (r (R + r))
+        0.8
     """
     _checks.check_positive(major_radius, "major_radius")
     _checks.check_positive(minor_radius, "minor_radius")
@@ -130,6 +204,18 @@ def ellipsoid(a: float | Array = 1.0, b: float | Array = 1.0, c: float | Array =
 
     ``u`` in :math:`(0, \pi)`, ``v`` any; the poles ``u = 0, pi`` are singular.
     Normal :math:`S_u\times S_v`: **outward** for ``0 < u < pi``.
+
+    Args:
+        a, b, c: scalars, the semi-axes along ``x``, ``y``, ``z``, all positive.
+
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> c = rolljax.surface_curvatures(rolljax.surfaces.ellipsoid(3.0, 2.0, 1.0), jnp.array([jnp.pi / 2, 0.0]))
+        >>> [round(float(x), 4) + 0.0 for x in c.normal], round(float(c.gaussian), 4)  # at (a, 0, 0): a^2/(b c)^2
+        ([1.0, 0.0, 0.0], 2.25)
     """
     for value, name in ((a, "a"), (b, "b"), (c, "c")):
         _checks.check_positive(value, name)
@@ -149,6 +235,18 @@ def paraboloid(a: float | Array = 1.0, b: float | Array = 1.0) -> Surface:
     :math:`S_u\times S_v = (-a u, -b v, 1)`: **upward** (``+z`` side; for
     ``a, b > 0`` that is towards the inside of the bowl).  The curvatures at the
     origin are ``a`` and ``b`` for this normal.
+
+    Args:
+        a, b: scalars, the curvatures at the vertex along ``u`` and ``v`` (any sign).
+
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> c = rolljax.surface_curvatures(rolljax.surfaces.paraboloid(1.0, 3.0), jnp.array([0.0, 0.0]))
+        >>> [round(float(x), 4) + 0.0 for x in c.normal], round(float(c.k1), 4), round(float(c.k2), 4)  # k1 >= k2
+        ([0.0, 0.0, 1.0], 3.0, 1.0)
     """
 
     def surface(uv: Array) -> Array:
@@ -161,13 +259,24 @@ def paraboloid(a: float | Array = 1.0, b: float | Array = 1.0) -> Surface:
 def surface_of_revolution(profile: Callable[[Array], Array]) -> Surface:
     r"""Revolve a profile about the z-axis: :math:`S(u, v) = (r(v)\cos u, r(v)\sin u, z(v))`.
 
+    ``u`` is the angle, ``v`` the profile parameter.  Normal
+    :math:`S_u\times S_v = r(z'\cos u, z'\sin u, -r')`: **outward** (away from
+    the axis) where ``z`` increases with ``v``.
+
     Args:
         profile: ``profile(v) -> (2,)``, the meridian ``(r(v), z(v))`` with
             ``r > 0``, for a scalar ``v``.
 
-    ``u`` is the angle, ``v`` the profile parameter.  Normal
-    :math:`S_u\times S_v = r(z'\cos u, z'\sin u, -r')`: **outward** (away from
-    the axis) where ``z`` increases with ``v``.
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> s = rolljax.surfaces.surface_of_revolution(lambda v: jnp.stack([jnp.sin(v), -jnp.cos(v)]))  # unit sphere
+        >>> [round(float(x), 4) + 0.0 for x in rolljax.surface_normal(s, jnp.array([0.0, jnp.pi / 2]))]  # outward
+        [1.0, 0.0, 0.0]
+        >>> round(float(rolljax.surface_curvatures(s, jnp.array([0.3, 1.0])).gaussian), 4)
+        1.0
     """
     _checks.check_callable(profile, "profile")
 
@@ -182,11 +291,22 @@ def surface_of_revolution(profile: Callable[[Array], Array]) -> Surface:
 def graph(f: Callable[[Array, Array], Array]) -> Surface:
     r"""The graph :math:`z = f(x, y)`: :math:`S(u, v) = (u, v, f(u, v))`.
 
+    Domain: where ``f`` is defined.  Normal :math:`S_u\times S_v = (-f_x, -f_y, 1)`:
+    **upward**.
+
     Args:
         f: ``f(x, y) -> ()``, for scalar ``x, y``.
 
-    Domain: where ``f`` is defined.  Normal :math:`S_u\times S_v = (-f_x, -f_y, 1)`:
-    **upward**.
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> s = rolljax.surfaces.graph(lambda x, y: x * y)
+        >>> [round(float(x), 4) + 0.0 for x in rolljax.surface_normal(s, jnp.array([1.0, 0.0]))]  # (-y, -x, 1) / |.|
+        [0.0, -0.7071, 0.7071]
+        >>> round(float(rolljax.surface_curvatures(s, jnp.array([0.0, 0.0])).gaussian), 4)  # f_xx f_yy - f_xy^2
+        -1.0
     """
     _checks.check_callable(f, "f")
 
@@ -203,12 +323,23 @@ def graph(f: Callable[[Array, Array], Array]) -> Surface:
 def bezier_patch(control_points: Array) -> Surface:
     r"""Tensor-product Bezier patch :math:`S(u, v) = \sum_{ij} B_i^n(u) B_j^m(v) P_{ij}`.
 
-    Args:
-        control_points: shape ``(n + 1, m + 1, 3)``, degrees ``n, m >= 1``.
-
     Domain: :math:`[0, 1]^2` (the polynomial extends beyond it).  Normal
     :math:`S_u\times S_v`: for a patch whose control net runs ``+x`` along ``i``
     and ``+y`` along ``j``, that is ``+z``.  Differentiable in the control points.
+
+    Args:
+        control_points: shape ``(n + 1, m + 1, 3)``, degrees ``n, m >= 1``.
+
+    Returns:
+        ``surface(uv) -> (3,)``, for ``uv`` of shape ``(2,)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> s = rolljax.surfaces.bezier_patch(jnp.array([[[0.0, 0, 0], [0, 1, 0]], [[1, 0, 0], [1, 1, 1]]]))  # z = x y
+        >>> [float(x) for x in s(jnp.array([1.0, 1.0]))]  # the corner (1, 1) is the last control point
+        [1.0, 1.0, 1.0]
+        >>> [round(float(x), 4) + 0.0 for x in rolljax.surface_normal(s, jnp.array([0.0, 0.0]))]  # +x, +y net: +z
+        [0.0, 0.0, 1.0]
     """
     cp = jnp.asarray(control_points)
     if cp.ndim != 3 or cp.shape[-1] != 3 or cp.shape[0] < 2 or cp.shape[1] < 2:
