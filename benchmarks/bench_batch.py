@@ -95,6 +95,16 @@ def median_time(fn, repeats):
     return float(np.median(times))
 
 
+def mean_time(fn, calls):
+    """Seconds per call over ``calls`` back-to-back calls (one sample of the interleaved repeats)."""
+    jax.block_until_ready(fn())
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        out = fn()
+    jax.block_until_ready(out)
+    return (time.perf_counter() - t0) / calls
+
+
 def peak_rss_subprocess(n):
     """Peak RSS (MB) of a fresh process that evaluates (a) at N = n, minus its RSS before."""
     code = f"""
@@ -129,10 +139,11 @@ def bench_omega(sizes, repeats):
         err = max(float(jnp.max(jnp.abs(wa - wc))), float(np.max(np.abs(np.asarray(wa) - wb))))
         assert err < 1e-12, err
         ta, tb, tc = [], [], []
+        calls = max(1, 100_000 // n)  # each sample times a run of calls of about 10 ms or more
         for _ in range(repeats):  # interleaved
-            ta.append(median_time(lambda: f_a(s), 1))
-            tb.append(median_time(lambda: omega_numpy(s_np[:, 0], s_np[:, 1]), 1))
-            tc.append(median_time(lambda: f_c(s), 1))
+            ta.append(mean_time(lambda: f_a(s), calls))  # noqa: B023 (called at once)
+            tb.append(mean_time(lambda: omega_numpy(s_np[:, 0], s_np[:, 1]), calls))  # noqa: B023
+            tc.append(mean_time(lambda: f_c(s), calls))  # noqa: B023
         ta, tb, tc = (float(np.median(x)) for x in (ta, tb, tc))
         rows.append((n, ta / n * 1e9, tb / n * 1e9, tc / n * 1e9, ta / tb, ta / tc, err))
     mem = f_a.lower(jnp.asarray(states(sizes[-1]))).compile().memory_analysis()
@@ -217,7 +228,7 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke run")
     args = parser.parse_args(argv)
     sizes = [100, 1000, 10_000] if args.quick else [100, 1000, 10_000, 100_000, 1_000_000]
-    repeats = 5 if args.quick else 9
+    repeats = 5 if args.quick else 15
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, jax {jax.__version__}, float64")
     compile_a, rows, mem = bench_omega(sizes, repeats)
     print(f"compile time of (a): {compile_a:.2f} s")
