@@ -126,7 +126,7 @@ def kinematics_unchecked(contact: Contact, state: Array, sigma: Array) -> Kinema
     omega = tuple(wx * a1[i] + wy * a2[i] + wz * a3[i] for i in range(3))  # eq. (16)
     # R = F_A F_B^T, i.e. R_ij = sum_k (e_k^A)_i (e_k^B)_j ;  T = M_A - R M_B
     rotation = [[a1[i] * b1[j] + a2[i] * b2[j] + a3[i] * b3[j] for j in range(3)] for i in range(3)]
-    translation = tuple(pa[i] - (rotation[i][0] * pb[0] + rotation[i][1] * pb[1] + rotation[i][2] * pb[2]) for i in range(3))
+    translation = tuple(pa[i] - sum(rotation[i][j] * pb[j] for j in range(3)) for i in range(3))
     rates = jnp.stack([sigma / ia[0], sigma / ib[0]], axis=-1)
     return Kinematics(
         Frame(stack(pa), stack(a1), stack(a2), stack(a3)),
@@ -362,5 +362,3 @@ def contact_rates(contact: Contact, state: Array, sigma: Array = 1.0) -> Array:
         [3.0, 1.5]
     """
     return kinematics(contact, state, sigma).rates
-
-

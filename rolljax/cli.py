@@ -52,10 +52,16 @@ def _rel(a, b) -> float:
 
 def _example_a(out, radius: float = 1.0, k: float = 0.5, duration: float = 3.0) -> dict:
     contact = examples.disk_on_plane(radius, k)
-    print(f"\n== V-A. Disk of radius R = {radius} rolling upright on a plane circle of curvature k = {k}, sigma = 1 ==", file=out)
+    print(
+        f"\n== V-A. Disk of radius R = {radius} rolling upright on a plane circle of curvature k = {k}, sigma = 1 ==",
+        file=out,
+    )
     print("omega in the Darboux frame (omega_x, omega_y, omega_z) at arc length s:", file=out)
     w = [8, 34, 34, 38]
-    print(_row(["s", "autodiff, eq. (16)", "sigma (e2/R + k e3)  [corrected]", "sigma (e2/R - k e3)  [(20) ERRATUM]"], w), file=out)
+    print(
+        _row(["s", "autodiff, eq. (16)", "sigma (e2/R + k e3)  [corrected]", "sigma (e2/R - k e3)  [(20) ERRATUM]"], w),
+        file=out,
+    )
     ss = jnp.linspace(0.0, duration, 4)
     frames = jax.vmap(lambda s: kinematics_unchecked(contact, jnp.stack([s, s]), 1.0))(ss)
     cf = examples.disk_on_plane_closed_form(radius, k, ss, 1.0)
@@ -63,8 +69,14 @@ def _example_a(out, radius: float = 1.0, k: float = 0.5, duration: float = 3.0) 
     corrected = jnp.einsum("nji,jn->ni", F, cf.omega)
     printed = jnp.einsum("nji,jn->ni", F, cf.omega_printed)
     for i in range(len(ss)):
-        print(_row([f"{float(ss[i]):.2f}", _vec(frames.omega_frame[i]), _vec(corrected[i]), _vec(printed[i])], w), file=out)
-    err = {"A omega vs corrected": _rel(frames.omega_frame, corrected), "A omega vs printed (20)": _rel(frames.omega_frame, printed)}
+        print(
+            _row([f"{float(ss[i]):.2f}", _vec(frames.omega_frame[i]), _vec(corrected[i]), _vec(printed[i])], w),
+            file=out,
+        )
+    err = {
+        "A omega vs corrected": _rel(frames.omega_frame, corrected),
+        "A omega vs printed (20)": _rel(frames.omega_frame, printed),
+    }
 
     def printed_omega(s, g):
         f = kinematics_unchecked(contact, s, g).frame_fixed
@@ -72,13 +84,22 @@ def _example_a(out, radius: float = 1.0, k: float = 0.5, duration: float = 3.0) 
 
     good = rolling_errors(contact, [0.0, 0.0], 1.0, duration, 300)
     bad = rolling_errors(contact, [0.0, 0.0], 1.0, duration, 300, omega=printed_omega)
-    print(f"B integrated as a rigid body from its starting pose with omega, t in [0, {duration}] (300 RK4 steps x 4):", file=out)
+    print(
+        f"B integrated as a rigid body from its starting pose with omega, t in [0, {duration}] (300 RK4 steps x 4):",
+        file=out,
+    )
     w2 = [34, 14, 14, 14]
     print(_row(["omega used", "max frame err", "max gap", "max slip"], w2), file=out)
     for name, e in (("eq. (16): sigma (e2/R + k e3)", good), ("(20) as printed [ERRATUM]", bad)):
-        print(_row([name, f"{float(e.frame.max()):.2e}", f"{float(e.gap.max()):.2e}", f"{float(e.slip.max()):.2e}"], w2), file=out)
-    print("The printed spin sign turns the disk away from its path: it slips. (22) is wrong the same way: the"
-          " disk rolls about e2 = -sin(theta) i + cos(theta) j (its axle), with spin +dtheta/dt k.", file=out)
+        print(
+            _row([name, f"{float(e.frame.max()):.2e}", f"{float(e.gap.max()):.2e}", f"{float(e.slip.max()):.2e}"], w2),
+            file=out,
+        )
+    print(
+        "The printed spin sign turns the disk away from its path: it slips. (22) is wrong the same way: the"
+        " disk rolls about e2 = -sin(theta) i + cos(theta) j (its axle), with spin +dtheta/dt k.",
+        file=out,
+    )
     err.update({"A slip (16)": float(good.slip.max()), "A slip (20)": float(bad.slip.max())})
     return err
 
@@ -87,8 +108,11 @@ def _example_b(out, radius: float = 1.0, v0: float = 0.5, duration: float = 3.0)
     contact = examples.viviani_paraboloid(radius, v0)
     sigma = lambda t: 1.0 + 0.3 * jnp.sin(t)  # noqa: E731
     state0 = jnp.array([0.3, 0.2])
-    print(f"\n== V-B. Paraboloid z = (x^2+y^2)/2 rolling on a cylinder of radius R = {radius} along Viviani's curve,"
-          f" v0 = {v0}, sigma = 1 + 0.3 sin t ==", file=out)
+    print(
+        f"\n== V-B. Paraboloid z = (x^2+y^2)/2 rolling on a cylinder of radius R = {radius} along Viviani's curve,"
+        f" v0 = {v0}, sigma = 1 + 0.3 sin t ==",
+        file=out,
+    )
     traj = roll(contact, state0, sigma, duration, 300, substeps=4)
     idx = np.linspace(0, 300, 6).round().astype(int)
     states = traj.state[idx]
@@ -98,14 +122,29 @@ def _example_b(out, radius: float = 1.0, v0: float = 0.5, duration: float = 3.0)
     print("Arc length rate of L, ds/dtheta:", file=out)
     print(_row(["t", "theta", "u", "autodiff", "corrected", "(26) ERRATUM"], w), file=out)
     for i, j in enumerate(idx):
-        print(_row([f"{float(traj.time[j]):.1f}", f"{float(states[i, 0]):.4f}", f"{float(states[i, 1]):.4f}",
-                    f"{float(kin.invariants_fixed.speed[i]):.8f}", f"{float(cf.speed_fixed[i]):.8f}",
-                    f"{float(cf.speed_fixed_printed[i]):.8f}"], w), file=out)
+        print(
+            _row(
+                [
+                    f"{float(traj.time[j]):.1f}",
+                    f"{float(states[i, 0]):.4f}",
+                    f"{float(states[i, 1]):.4f}",
+                    f"{float(kin.invariants_fixed.speed[i]):.8f}",
+                    f"{float(cf.speed_fixed[i]):.8f}",
+                    f"{float(cf.speed_fixed_printed[i]):.8f}",
+                ],
+                w,
+            ),
+            file=out,
+        )
     print("  corrected: R sqrt(1 + cos^2(theta/2)); printed (26): R sqrt(1 + cos^2 theta).", file=out)
     w = [6, 26, 26, 26]
     for title, ours, theirs in (
         ("Invariants (kg, kn, tau_g) of L on A, eq. (29):", kin.invariants_fixed, (cf.kg, cf.kn, cf.tau_g)),
-        ("Invariants (kg', kn', tau_g') of L' on B, eq. (34):", kin.invariants_moving, (cf.kg_moving, cf.kn_moving, cf.tau_g_moving)),
+        (
+            "Invariants (kg', kn', tau_g') of L' on B, eq. (34):",
+            kin.invariants_moving,
+            (cf.kg_moving, cf.kn_moving, cf.tau_g_moving),
+        ),
     ):
         print(title, file=out)
         print(_row(["t", "autodiff", "closed form", "max rel diff"], w), file=out)
@@ -116,19 +155,41 @@ def _example_b(out, radius: float = 1.0, v0: float = 0.5, duration: float = 3.0)
     print("omega / sigma in the Darboux frame, eq. (35):", file=out)
     print(_row(["t", "autodiff (16)", "(35)", "max rel diff"], w), file=out)
     for i, j in enumerate(idx):
-        print(_row([f"{float(traj.time[j]):.1f}", _vec(kin.omega_frame[i]), _vec(cf.omega_frame[i]),
-                    f"{_rel(kin.omega_frame[i], cf.omega_frame[i]):.1e}"], w), file=out)
+        print(
+            _row(
+                [
+                    f"{float(traj.time[j]):.1f}",
+                    _vec(kin.omega_frame[i]),
+                    _vec(cf.omega_frame[i]),
+                    f"{_rel(kin.omega_frame[i], cf.omega_frame[i]):.1e}",
+                ],
+                w,
+            ),
+            file=out,
+        )
     print("Note: (30) is a meridian only for v0 = 0; for v0 != 0 it is a parabola in the plane y = v0.", file=out)
-    print("Note: with the paper's normal (33) B is the region below its paraboloid; in the coinciding pose the"
-          " two bodies overlap away from the contact (the example is kinematic, see the figure).", file=out)
+    print(
+        "Note: with the paper's normal (33) B is the region below its paraboloid; in the coinciding pose the"
+        " two bodies overlap away from the contact (the example is kinematic, see the figure).",
+        file=out,
+    )
     e = rolling_errors(contact, state0, sigma, duration, 300)
-    print(f"B integrated as a rigid body with omega (16), t in [0, {duration}] (300 RK4 steps x 4): max frame error "
-          f"{float(e.frame.max()):.2e}, max gap {float(e.gap.max()):.2e}, max slip {float(e.slip.max()):.2e}", file=out)
+    print(
+        f"B integrated as a rigid body with omega (16), t in [0, {duration}] (300 RK4 steps x 4): max frame error "
+        f"{float(e.frame.max()):.2e}, max gap {float(e.gap.max()):.2e}, max slip {float(e.slip.max()):.2e}",
+        file=out,
+    )
     err = {
         "B speed": _rel(kin.invariants_fixed.speed, cf.speed_fixed),
         "B speed vs printed (26)": _rel(kin.invariants_fixed.speed, cf.speed_fixed_printed),
-        "B invariants L": _rel(jnp.stack([kin.invariants_fixed.kg, kin.invariants_fixed.kn, kin.invariants_fixed.tau_g]), jnp.stack([cf.kg, cf.kn, cf.tau_g])),
-        "B invariants L'": _rel(jnp.stack([kin.invariants_moving.kg, kin.invariants_moving.kn, kin.invariants_moving.tau_g]), jnp.stack([cf.kg_moving, cf.kn_moving, cf.tau_g_moving])),
+        "B invariants L": _rel(
+            jnp.stack([kin.invariants_fixed.kg, kin.invariants_fixed.kn, kin.invariants_fixed.tau_g]),
+            jnp.stack([cf.kg, cf.kn, cf.tau_g]),
+        ),
+        "B invariants L'": _rel(
+            jnp.stack([kin.invariants_moving.kg, kin.invariants_moving.kn, kin.invariants_moving.tau_g]),
+            jnp.stack([cf.kg_moving, cf.kn_moving, cf.tau_g_moving]),
+        ),
         "B omega": _rel(kin.omega_frame, cf.omega_frame),
         "B slip (16)": float(e.slip.max()),
         "B frame (16)": float(e.frame.max()),
@@ -150,8 +211,15 @@ def _figure(traj, path: str, radius: float = 1.0, v0: float = 0.5) -> None:
     plot.surface_patch(ax, surfaces.cylinder(radius), (0, 2 * np.pi), (-2.2 * radius, 2.2 * radius), color="tab:gray")
     ths = jnp.linspace(0, 4 * np.pi, 200)
     plot.curve_with_frames(ax, contact.fixed, ths, color="k", linewidth=1.0)
-    plot.curve_with_frames(ax, contact.fixed, jnp.linspace(traj.state[0, 0], traj.state[-1, 0], 60), n_frames=5,
-                           scale=0.4, color="tab:orange", label="L (contact path on A)")
+    plot.curve_with_frames(
+        ax,
+        contact.fixed,
+        jnp.linspace(traj.state[0, 0], traj.state[-1, 0], 60),
+        n_frames=5,
+        scale=0.4,
+        color="tab:orange",
+        label="L (contact path on A)",
+    )
     ax.set_title("A: cylinder, Viviani curve L and Darboux frames")
     plot.set_equal_aspect(ax)
     ax.legend(loc="upper left", fontsize=8)
@@ -161,9 +229,25 @@ def _figure(traj, path: str, radius: float = 1.0, v0: float = 0.5) -> None:
     for k, color in zip((0, 150, 300), ("tab:blue", "tab:purple", "tab:red")):
         pose = (traj.rotation[k], traj.translation[k])
         u = float(traj.state[k, 1])
-        plot.surface_patch(ax, surfaces.paraboloid(1.0, 1.0), (u - 0.6, u + 0.6), (v0 - 0.6, v0 + 0.6), n=15, pose=pose, color=color, alpha=0.3)
-        plot.curve_with_frames(ax, contact.moving, jnp.linspace(u - 0.6, u + 0.6, 30), pose=pose, color=color,
-                               linewidth=1.5, label=f"L' on B at t = {float(traj.time[k]):.1f}")
+        plot.surface_patch(
+            ax,
+            surfaces.paraboloid(1.0, 1.0),
+            (u - 0.6, u + 0.6),
+            (v0 - 0.6, v0 + 0.6),
+            n=15,
+            pose=pose,
+            color=color,
+            alpha=0.3,
+        )
+        plot.curve_with_frames(
+            ax,
+            contact.moving,
+            jnp.linspace(u - 0.6, u + 0.6, 30),
+            pose=pose,
+            color=color,
+            linewidth=1.5,
+            label=f"L' on B at t = {float(traj.time[k]):.1f}",
+        )
     ax.set_title("B (paraboloid patch near the contact) at three times")
     plot.set_equal_aspect(ax)
     ax.legend(loc="upper left", fontsize=8)
@@ -182,7 +266,10 @@ def paper(argv: Sequence[str] | None = None, out=None) -> dict:
     if not jax.config.jax_enable_x64:
         print("note: float64 is off (jax_enable_x64); the agreement shown is float32's.", file=out)
     start = time.perf_counter()
-    print(f"rolljax {__version__}: Section V of Cui and Dai, IEEE T-RO 26(2), 2010, recomputed by autodiff (float64)", file=out)
+    print(
+        f"rolljax {__version__}: Section V of Cui and Dai, IEEE T-RO 26(2), 2010, recomputed by autodiff (float64)",
+        file=out,
+    )
     err = _example_a(out)
     err_b, traj = _example_b(out)
     err.update(err_b)
@@ -281,8 +368,9 @@ def _enclosed_area(path, times: np.ndarray, nodes: int = 8) -> float:
     return abs(float(jnp.sum(jnp.asarray(ws) * jax.jit(jax.vmap(integrand))(jnp.asarray(ts)))))
 
 
-def _check_reorientation(interior: jax.Array, turn: float = 0.5 * np.pi, ball_u0: float = _BALL_U0,
-                         steps: int = _CHECK_STEPS) -> dict:
+def _check_reorientation(
+    interior: jax.Array, turn: float = 0.5 * np.pi, ball_u0: float = _BALL_U0, steps: int = _CHECK_STEPS
+) -> dict:
     """Check a fitted loop independently of the loss: construct the ball's path as a smooth curve
     (:func:`rolljax.partner_curve`, from ``roll_along`` with ``steps`` steps of 2 substeps), roll the
     contact with :func:`rolljax.roll` (4 samples per step), and measure (the orientation error against
@@ -299,8 +387,11 @@ def _check_reorientation(interior: jax.Array, turn: float = 0.5 * np.pi, ball_u0
 
     @jax.jit
     def sample(states):  # the contact points on A and B, and A's normal e3 (first derivatives only)
-        return (jax.vmap(fixed.point)(states[:, 0]), jax.vmap(partner.point)(states[:, 1]),
-                jax.vmap(lambda t: surface_normal(plane, path(t)))(states[:, 0]))
+        return (
+            jax.vmap(fixed.point)(states[:, 0]),
+            jax.vmap(partner.point)(states[:, 1]),
+            jax.vmap(lambda t: surface_normal(plane, path(t)))(states[:, 0]),
+        )
 
     pa, pb, e3 = (np.asarray(x) for x in sample(traj.state))
     w = np.asarray(traj.omega)  # eq. (16) along the roll; its spin is omega_z = omega . e3 (eq. 15)
@@ -336,8 +427,12 @@ def _progress(out, goal: float = 1e-6, width: int = 30):
             first.append(max(error, goal * 10))
         frac = np.log(first[0] / max(error, 1e-300)) / np.log(first[0] / goal)
         filled = int(round(width * min(max(frac, 0.0), 1.0)))
-        print(f"\r  fit [{'#' * filled}{'.' * (width - filled)}] step {step:3d}  orientation error {error:.2e} rad",
-              end="", file=out, flush=True)
+        print(
+            f"\r  fit [{'#' * filled}{'.' * (width - filled)}] step {step:3d}  orientation error {error:.2e} rad",
+            end="",
+            file=out,
+            flush=True,
+        )
 
     return callback
 
@@ -353,8 +448,10 @@ def _design_figure(path: str, interior: np.ndarray, interior0: np.ndarray, check
     ts = jnp.linspace(0.0, 1.0, 400)
     fig = plt.figure(figsize=(11, 5))
     ax = fig.add_subplot(1, 2, 1)
-    for params, style, label in ((interior0, dict(color="tab:gray", ls="--"), "initial guess (circle of area pi/2)"),
-                                 (interior, dict(color="tab:orange", lw=2), "fitted loop")):
+    for params, style, label in (
+        (interior0, dict(color="tab:gray", ls="--"), "initial guess (circle of area pi/2)"),
+        (interior, dict(color="tab:orange", lw=2), "fitted loop"),
+    ):
         xy = np.asarray(jax.vmap(_loop(jnp.asarray(params)))(ts))
         ax.plot(xy[:, 0], xy[:, 1], label=label, **style)
     cp = np.concatenate([np.zeros((1, 2)), interior, np.zeros((1, 2))])
@@ -373,13 +470,17 @@ def _design_figure(path: str, interior: np.ndarray, interior0: np.ndarray, check
     ax.set_title(f"B: the ball (radius 1), enclosed area {check['area']:.5f} (pi/2 = {np.pi / 2:.5f})")
     plot.set_equal_aspect(ax)
     c = pb.mean(axis=0)  # look at the loop from outside the ball, a little from above and aside
-    ax.view_init(elev=float(np.degrees(np.arcsin(c[2] / np.linalg.norm(c)))) + 15.0,
-                 azim=float(np.degrees(np.arctan2(c[1], c[0]))) - 25.0)
+    ax.view_init(
+        elev=float(np.degrees(np.arcsin(c[2] / np.linalg.norm(c)))) + 15.0,
+        azim=float(np.degrees(np.arctan2(c[1], c[0]))) - 25.0,
+    )
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_ticklabels([])
     ax.legend(loc="upper left", fontsize=8)
-    fig.suptitle(f"Pure rolling around the loop turns the ball by {np.degrees(check['net_angle']):.4f} degrees "
-                 "about the vertical")
+    fig.suptitle(
+        f"Pure rolling around the loop turns the ball by {np.degrees(check['net_angle']):.4f} degrees "
+        "about the vertical"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -396,9 +497,13 @@ def design(argv: Sequence[str] | None = None, out=None) -> dict:
     partner curve, both parameterized by time in ``[0, 1]``) and ``figure`` (the path
     written, or None).
     """
-    parser = argparse.ArgumentParser(prog="rolljax design", description=(
-        "Reorient a ball by rolling: fit a closed loop on a plane along which a ball of radius 1, rolling "
-        "without spin, comes back turned by 90 degrees about the vertical (the plate-ball problem)."))
+    parser = argparse.ArgumentParser(
+        prog="rolljax design",
+        description=(
+            "Reorient a ball by rolling: fit a closed loop on a plane along which a ball of radius 1, rolling "
+            "without spin, comes back turned by 90 degrees about the vertical (the plate-ball problem)."
+        ),
+    )
     parser.add_argument("--out", default=".", help="directory for the figure (default: current directory)")
     parser.add_argument("--no-figure", action="store_true", help="do not write the figure")
     parser.add_argument("--max-steps", type=int, default=100, help="most optimizer steps (default 100)")
@@ -408,24 +513,33 @@ def design(argv: Sequence[str] | None = None, out=None) -> dict:
         print("note: float64 is off (jax_enable_x64); the fit cannot reach float64 accuracy.", file=out)
     start = time.perf_counter()
     print(f"rolljax {__version__}: reorientation by rolling (the plate-ball problem)", file=out)
-    print("A ball of radius 1 rolls without spin (kg' = kg) around a closed loop on the plane z = 0 and must come\n"
-          "back turned by 90 degrees about the vertical. The loop is a Bezier path of degree 7 from the origin back\n"
-          "to it (6 free control points); the ball's path is constructed by rolljax.roll_along (spin 0), and the\n"
-          "loss, the squared angle of the net rotation from the target, is minimised by rolljax.fit (L-BFGS).\n"
-          "Initial guess: the circle of area pi/2 (Gauss-Bonnet: the turn equals the area enclosed on the ball).",
-          file=out)
+    print(
+        "A ball of radius 1 rolls without spin (kg' = kg) around a closed loop on the plane z = 0 and must come\n"
+        "back turned by 90 degrees about the vertical. The loop is a Bezier path of degree 7 from the origin back\n"
+        "to it (6 free control points); the ball's path is constructed by rolljax.roll_along (spin 0), and the\n"
+        "loss, the squared angle of the net rotation from the target, is minimised by rolljax.fit (L-BFGS).\n"
+        "Initial guess: the circle of area pi/2 (Gauss-Bonnet: the turn equals the area enclosed on the ball).",
+        file=out,
+    )
     interior0 = _initial_loop()
-    res = fit(_reorientation_loss, jnp.asarray(interior0), steps=args.max_steps,
-              tol=1e-12, callback=_progress(out), chunk=1)
+    res = fit(
+        _reorientation_loss, jnp.asarray(interior0), steps=args.max_steps, tol=1e-12, callback=_progress(out), chunk=1
+    )
     fit_seconds = time.perf_counter() - start
     print(file=out)
     status = "converged" if res.converged else "not converged"
-    print(f"fit: {res.steps} steps, {status} (gradient norm {res.grad_norm:.1e}), {fit_seconds:.1f} s "
-          f"(compilation included); initial orientation error {np.sqrt(float(res.losses[0])):.3f} rad", file=out)
+    print(
+        f"fit: {res.steps} steps, {status} (gradient norm {res.grad_norm:.1e}), {fit_seconds:.1f} s "
+        f"(compilation included); initial orientation error {np.sqrt(float(res.losses[0])):.3f} rad",
+        file=out,
+    )
     interior = np.asarray(res.params)
     check = _check_reorientation(res.params)
-    print(f"check: the ball's path from roll_along ({_CHECK_STEPS} steps x {_CHECK_SUBSTEPS}) as a quintic Hermite "
-          f"curve (rolljax.partner_curve), rolled with rolljax.roll ({4 * _CHECK_STEPS} steps):", file=out)
+    print(
+        f"check: the ball's path from roll_along ({_CHECK_STEPS} steps x {_CHECK_SUBSTEPS}) as a quintic Hermite "
+        f"curve (rolljax.partner_curve), rolled with rolljax.roll ({4 * _CHECK_STEPS} steps):",
+        file=out,
+    )
     rows = [
         ("final orientation error", f"{check['orientation_error']:.2e} rad"),
         ("net rotation", f"{np.degrees(check['net_angle']):.6f} deg about {_vec(check['net_axis'])}"),
@@ -451,8 +565,14 @@ def design(argv: Sequence[str] | None = None, out=None) -> dict:
     seconds = time.perf_counter() - start
     print(f"Done in {seconds:.1f} s.", file=out)
     result = {k: v for k, v in check.items() if k not in ("plane_points", "ball_points")}
-    result.update(steps=res.steps, converged=res.converged, fit_seconds=fit_seconds, seconds=seconds,
-                  control_points=interior, figure=figure)
+    result.update(
+        steps=res.steps,
+        converged=res.converged,
+        fit_seconds=fit_seconds,
+        seconds=seconds,
+        control_points=interior,
+        figure=figure,
+    )
     return result
 
 
@@ -462,9 +582,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     commands = {"paper": paper, "design": design}
     if argv and argv[0] in ("-h", "--help"):
-        print("usage: rolljax [paper | design] [options]\n\n  paper   reproduce Section V of the paper (default)\n"
-              "  design  reorient a ball by rolling it without spin around a fitted loop (the plate-ball problem)\n\n"
-              "rolljax <command> --help for the options of a command.")
+        print(
+            "usage: rolljax [paper | design] [options]\n\n  paper   reproduce Section V of the paper (default)\n"
+            "  design  reorient a ball by rolling it without spin around a fitted loop (the plate-ball problem)\n\n"
+            "rolljax <command> --help for the options of a command."
+        )
         return 0
     if argv and argv[0] == "--version":
         print(__version__)

@@ -68,7 +68,9 @@ def kinematics_at(contact: Contact, states: Array, sigma: float | Array = 1.0) -
 
 def _check_kin(kin: Kinematics) -> Kinematics:
     if not isinstance(kin, Kinematics) or jnp.ndim(kin.omega) != 2:
-        raise TypeError("`kin` must be a batched rolljax.Kinematics, as returned by losses.kinematics_at(contact, states).")
+        raise TypeError(
+            "`kin` must be a batched rolljax.Kinematics, as returned by losses.kinematics_at(contact, states)."
+        )
     return kin
 
 
@@ -108,7 +110,11 @@ def omega_tracking(kin: Kinematics, target: Array, part: str = "all", frame: str
     kin = _check_kin(kin)
     target = _checks.check_array_shape(target, "target", (kin.omega.shape[0], 3))
     if frame == "darboux":
-        mask = {"all": jnp.array([1.0, 1.0, 1.0]), "roll": jnp.array([1.0, 1.0, 0.0]), "spin": jnp.array([0.0, 0.0, 1.0])}[part]
+        mask = {
+            "all": jnp.array([1.0, 1.0, 1.0]),
+            "roll": jnp.array([1.0, 1.0, 0.0]),
+            "spin": jnp.array([0.0, 0.0, 1.0]),
+        }[part]
         diff = (kin.omega_frame - target) * mask[None, :]
     else:
         diff = kin.omega - target
@@ -142,8 +148,9 @@ def spin(kin: Kinematics) -> Array:
     return jnp.mean(_check_kin(kin).induced.kg ** 2)
 
 
-def arc_length_mismatch(fixed: Curve, moving: Curve, fixed_span: Sequence[float] | Array,
-                        moving_span: Sequence[float] | Array) -> Array:
+def arc_length_mismatch(
+    fixed: Curve, moving: Curve, fixed_span: Sequence[float] | Array, moving_span: Sequence[float] | Array
+) -> Array:
     r"""Squared difference of the two curves' lengths, :math:`(s_L - s_{L'})^2`.
 
     ``fixed_span = (t0, t1)`` on ``fixed``, ``moving_span`` on ``moving``: rolling without

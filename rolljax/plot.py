@@ -133,7 +133,8 @@ def animate(path: str, trajectory, fixed_surface: Callable, fixed_range, moving_
     states = None if contact is None else np.asarray(trajectory.state)
     trace = None
     if contact is not None:
-        trace = np.asarray(jax.jit(jax.vmap(lambda t: frame_and_invariants(contact.fixed, t)[0].point))(jnp.asarray(states[:, 0])))
+        fixed_point = jax.jit(jax.vmap(lambda t: frame_and_invariants(contact.fixed, t)[0].point))
+        trace = np.asarray(fixed_point(jnp.asarray(states[:, 0])))
 
     def draw(k):
         ax.cla()
