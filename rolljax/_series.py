@@ -124,6 +124,17 @@ def _integer_power(x: Array, m: int) -> Array:
     return 1.0 / result if m < 0 else result
 
 
+def _integer_exponent(value: Any) -> int | None:
+    """``m`` if ``value`` holds one integer ``m`` with ``|m| <= 64`` (in every entry), else None."""
+    v = np.asarray(value)
+    if v.size == 0 or not np.issubdtype(v.dtype, np.number) or np.iscomplexobj(v):
+        return None
+    first = v.reshape(-1)[0]
+    if not np.all(v == first) or not np.isfinite(first) or float(first) != round(float(first)) or abs(first) > 64:
+        return None
+    return int(round(float(first)))
+
+
 _COMPOSITES: dict[str, Callable[..., Array]] = {
     "square": lambda x: x * x,
     "tan": lambda x: jnp.sin(x) / jnp.cos(x),
@@ -180,6 +191,11 @@ class _Plan:
     def emit(self, prim: Any, params: dict, ins: list, in_avals: list, out_avals: list) -> list[Any]:
         name = prim.name
         series = [self.is_series(r) for r in ins]
+        if any(series) and any(jnp.issubdtype(a.dtype, jnp.complexfloating) for a in [*in_avals, *out_avals]):
+            raise NotImplementedError(
+                f"method='taylor' does not expand complex values (the JAX primitive `{name}` makes or takes one on "
+                "the derivative path). Write the function with real arithmetic, or pass method='jacfwd'."
+            )
         if not any(series) or not any(_is_float(a) for a in out_avals) or name in _ZERO_DERIVATIVE:
             return self.add("const", prim, params, ins, in_avals, out_avals, series=False)
         if name in _INLINE:
@@ -209,6 +225,10 @@ class _Plan:
                 self.sincos[key] = self.add("sincos", prim, params, ins, in_avals, out_avals * 2,
                                             extra=hyperbolic)
             return [self.sincos[key][name in ("cos", "cosh")]]
+        if name == "pow" and isinstance(ins[1], _Lit):
+            m = _integer_exponent(ins[1].value)
+            if m is not None:  # y ** 2.0: products, finite at y = 0 (the general rule divides by y)
+                return self.inline_fn(lambda x: _integer_power(x, m), ins[:1], in_avals[:1])
         if name in _POWERS or (name == "pow" and not series[1]):
             p = _Lit(_POWERS[name]) if name in _POWERS else ins[1]
             return self.add("pow", prim, params, ins, in_avals, out_avals, extra=p)
@@ -275,7 +295,8 @@ class _Layout:
         for op in plan.ops:
             if op.kind in ("const", "linear", "scale"):
                 continue
-            needs = [r for pair in _pairs(op) for r in pair[:2]] + (op.ins if op.kind == "dot" else [])
+            history = op.kind in ("dot", "abs", "maxmin", "clamp")  # rules that read past coefficients
+            needs = [r for pair in _pairs(op) for r in pair[:2]] + (op.ins if history else [])
             for r in needs:
                 if plan.is_series(r) and r not in self.columns:
                     self.columns[r] = width
@@ -391,11 +412,7 @@ class _Sweep:
         (x, y), o = op.ins, op.out_avals[0]
         bind = lambda a, b: _bind(op.prim, op.params, [a, b])[0]  # noqa: E731
         n1 = self.history.shape[0]
-
-        def past(r):
-            cols = self.layout.columns[r] + np.arange(_size(self.plan.avals[r]))
-            return jnp.take(self.history, cols, axis=1).reshape((n1,) + self.plan.avals[r].shape)
-
+        past = self.past
         terms = jax.vmap(bind)(past(x), _shift_rows(past(y), self.k))
         j = np.arange(n1).reshape((n1,) + (1,) * len(o.shape))
         inside = (j >= 1) & (j <= self.k - 1)
@@ -437,20 +454,51 @@ class _Sweep:
         return [self.c(y, o) * self.p(c1, o) - self.c(x, o) * self.p(c2, o)
                 + (self.mid(op, 0) - self.mid(op, 1)) * self._inv_k(o)]
 
+    # abs, max, min and clamp follow the branch that holds for small t > 0: decided by the sign of the
+    # first nonzero coefficient of the argument (of the difference, for max/min/clamp), not only by
+    # the value at 0.  So at a tie or a zero, smooth functions written with them (hypot, logaddexp,
+    # softplus) expand correctly, and kinks get their one-sided (t -> 0+) expansion.
+
+    def past(self, r: int) -> Array:
+        """Coefficients ``0 .. n1 - 1`` of a history value; rows ``k`` and later are still 0."""
+        n1, start = self.history.shape[0], self.layout.columns[r]
+        cols = lax.slice_in_dim(self.history, start, start + _size(self.plan.avals[r]), axis=1)
+        return cols.reshape((n1,) + self.plan.avals[r].shape)
+
+    def _series_so_far(self, ref: Any, aval: Any) -> Array:
+        """``(n1 + 1, *shape)``: the known coefficients ``0 .. k - 1`` (zero rows after), then ``k``."""
+        n1 = self.history.shape[0]
+        if self.plan.is_series(ref):
+            r = self.past(ref)
+            r = r.reshape((n1,) + (1,) * (len(aval.shape) - (r.ndim - 1)) + r.shape[1:])  # a scalar bound
+            rows = jnp.broadcast_to(r, (n1,) + tuple(aval.shape)).astype(aval.dtype)
+        else:
+            rows = jnp.concatenate([self.p(ref, aval)[None], jnp.zeros((n1 - 1,) + tuple(aval.shape), aval.dtype)])
+        return jnp.concatenate([rows, self.c(ref, aval)[None]])
+
+    @staticmethod
+    def _leading_sign(series: Array) -> Array:
+        """Sign of the first nonzero row (0 where all rows are 0)."""
+        first = jnp.argmax(series != 0, axis=0)
+        return jnp.sign(jnp.take_along_axis(series, first[None], axis=0)[0])
+
+    def _side(self, a: Any, b: Any, aval: Any) -> Array:  # sign of a - b for small t > 0
+        return self._leading_sign(self._series_so_far(a, aval) - self._series_so_far(b, aval))
+
     def _abs(self, op):
-        o = op.out_avals[0]
-        return [jnp.sign(self.p(op.ins[0], o)) * self.c(op.ins[0], o)]
+        o, u = op.out_avals[0], op.ins[0]
+        return [self._leading_sign(self._series_so_far(u, o)) * self.c(u, o)]
 
     def _maxmin(self, op):
         (x, y), o = op.ins, op.out_avals[0]
-        first = self.p(x, o) > self.p(y, o) if op.prim.name == "max" else self.p(x, o) < self.p(y, o)
+        side = self._side(x, y, o)
+        first = side >= 0 if op.prim.name == "max" else side <= 0
         return [jnp.where(first, self.c(x, o), self.c(y, o))]
 
     def _clamp(self, op):
         (lo, x, hi), o = op.ins, op.out_avals[0]
-        xp = self.p(x, o)
-        inner = jnp.where(xp > self.p(hi, o), self.c(hi, o), self.c(x, o))
-        return [jnp.where(xp < self.p(lo, o), self.c(lo, o), inner)]
+        inner = jnp.where(self._side(x, hi, o) > 0, self.c(hi, o), self.c(x, o))
+        return [jnp.where(self._side(x, lo, o) < 0, self.c(lo, o), inner)]
 
     def _rem(self, op):
         (x, y), o = op.ins, op.out_avals[0]

@@ -57,16 +57,23 @@ batch with ``jax.vmap``.
 
 **What Taylor mode supports.**  The elementwise and structural primitives of
 ``jax.numpy`` (including ``arctan2``, ``arctan``, ``arcsin``, ``tan``, ``cbrt``,
-``erf``, ``where``, ``clip``, ``abs``, ``maximum``), nested ``jit``,
-``custom_jvp`` and ``custom_vjp`` functions (their primal implementation is
-differentiated and the custom rule ignored, as ``jet`` does: ``jnp.sinc`` at 0
-gets a wrong second derivative) and ``lax.cond`` (every branch is evaluated,
-the taken one selected).  Loops, sorting, reductions by ``max``/``min`` and
-linear algebra (``solve``, ``eigh``, ...) have no rule when they act on
+``erf``, ``where``, ``clip``, ``abs``, ``maximum``), nested ``jit``, ``lax.cond``
+(every branch is evaluated, the taken one selected) and ``custom_jvp`` /
+``custom_vjp`` functions, whose primal implementation is expanded and whose
+custom rule is ignored (``jet`` raises on them instead).  ``abs``, ``maximum``,
+``minimum`` and ``clip`` follow the side that holds for small :math:`t > 0`,
+decided by the first Taylor coefficient in which their arguments differ, so
+smooth functions written with them expand correctly at a tie or a zero
+(``jnp.hypot``, ``jnp.logaddexp``, ``jax.nn.softplus``; ``sigma = softplus(t)``
+ties at ``t = 0``), and a kink gets its one-sided expansion.  A ``where`` that
+switches exactly at ``t = 0`` gives the branch taken there: ``jnp.sinc`` and
+``jax.scipy.special.xlogy`` at 0, whose custom rules exist for that reason, get
+wrong derivatives.  Loops, sorting, reductions by ``max``/``min``, linear algebra
+(``solve``, ``eigh``, ...) and complex values have no rule when they act on
 differentiated values: a function on the derivative path that needs one raises
 ``NotImplementedError`` naming the primitive; pass ``method="jacfwd"`` then.
-Where a derivative does not exist (``abs`` at 0, a ``where`` at its switch) the
-result is that of the branch taken at ``t = 0``.
+Literal integer-valued powers (``y ** 2.0``) are expanded as products, finite at
+``y = 0``.
 
 **Accuracy.**  High derivatives of the translation are small differences of
 large terms (:math:`T^{(k)} = M_A^{(k)} - \sum_j \binom{k}{j} R^{(k-j)} M_B^{(j)}`,

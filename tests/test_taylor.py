@@ -367,3 +367,69 @@ def test_taylor_ode_recursion():
     assert_rel(y, (-1.0) ** np.arange(12), 1e-14)
     y, _ = _ode_series(lambda t, y: (jnp.cos(t) * y, y), jnp.asarray(0.0), jnp.asarray(1.0), 6)
     assert_rel(np.asarray(y) * np.array([1, 1, 2, 6, 24, 120]), [1, 1, 1, 0, -3, -8], 1e-13, atol_scale=1.0)
+
+
+def _at_ties_and_zeros():
+    """(start y0, jnp function, sympy function equal to it for y slightly above y0)."""
+    import sympy as sp
+
+    return [
+        (1.0, lambda y: jnp.hypot(y, 1.0), lambda y: sp.sqrt(y * y + 1)),  # max/min at a tie inside
+        (1.0, lambda y: jnp.maximum(y, 1.0) + 2 * jnp.minimum(y, 1.0), lambda y: y + 2),
+        (0.3, lambda y: jnp.logaddexp(y, 0.3), lambda y: sp.log(sp.exp(y) + sp.exp(sp.Rational(3, 10)))),
+        (0.0, jax.nn.softplus, lambda y: sp.log(1 + sp.exp(y))),  # abs(0) inside
+        (0.0, lambda y: jnp.abs(y) + jnp.abs(-2 * y), lambda y: 3 * y),
+        (1.0, lambda y: jnp.clip(y, 0.0, 1.0), lambda y: sp.Integer(1)),
+        (0.0, lambda y: jnp.clip(y, 0.0, 1.0), lambda y: y),
+        (0.0, lambda y: y**2.0 + y**3.0, lambda y: y**2 + y**3),  # the general power rule divides by y
+    ]
+
+
+def test_taylor_rules_at_ties_and_zeros():
+    """At a tie of max/min, a zero of abs or a clip bound, the rules follow the side that holds for
+    small t > 0 (decided by the first coefficient that differs), so smooth functions written with them
+    (hypot, logaddexp, softplus) expand correctly.  Along y = y0 + t + t^2/4 (a rate depending on t)."""
+    import sympy as sp
+
+    order = 6
+    cases = _at_ties_and_zeros()
+    y0 = jnp.array([c[0] for c in cases])
+    fn = lambda t, y: (jnp.ones_like(y) + 0.5 * t, [f(y[i]) for i, (_, f, _) in enumerate(cases)])  # noqa: E731
+    _, coefficients = _ode_series(fn, jnp.asarray(0.0), y0, order + 1)
+    t = sp.Symbol("t")
+    for i, (start, _, g) in enumerate(cases):
+        expr = sp.series(g(sp.nsimplify(start) + t + t**2 / 4), t, 0, order + 1).removeO()
+        expected = [float(expr.coeff(t, k)) for k in range(order + 1)]
+        assert_rel(coefficients[i], np.array(expected), 1e-12, atol_scale=1.0, err_msg=f"case {i}: {g(t)}")
+
+
+def test_rolling_speed_with_a_tie_at_t0():
+    # softplus is logaddexp(t, 0): a tie of its max and a zero of its abs exactly at t = 0.
+    disk = examples.disk_on_plane(2.0, 0.5)
+    state = jnp.array([0.3, 0.1])
+    sigma = lambda t: 0.5 + jax.nn.softplus(t)  # noqa: E731
+    taylor = rolljax.motion_derivatives(disk, state, sigma, 2)
+    reference = rolljax.motion_derivatives(disk, state, sigma, 2, method="jacfwd")
+    assert_orders(taylor, reference, range(3), RTOL_METHODS, "softplus sigma")
+    # unit-speed curves: t_fixed'' = sigma'(0) = softplus'(0) = 1/2 (the engine gave 0 before ties were handled)
+    assert abs(float(taylor.state[2, 0]) - 0.5) < 1e-12
+
+
+def test_complex_values_raise():
+    c = rolljax.Curve(lambda t: jnp.stack([jnp.real(jnp.exp(1j * t)), jnp.imag(jnp.exp(1j * t)), 0.0 * t]),
+                      lambda t: jnp.array([0.0, 0.0, 1.0]) + 0.0 * t)
+    contact_c = rolljax.Contact(c, examples.disk_on_plane(1.0, 1.0).moving)
+    with pytest.raises(NotImplementedError, match="complex values"):
+        rolljax.motion_derivatives(contact_c, jnp.array([0.1, 0.1]), 1.0, 2)
+
+
+def test_point_derivatives_are_velocity_and_acceleration():
+    """Velocity by eq. (12) and acceleration as the time derivative of eq. (12) along the motion
+    (a jvp in the state, with the contact rates, and in sigma), for a point off B's contact curve."""
+    c, x = contact("B"), jnp.array([0.3, -0.2, 0.5])
+    d = rolljax.point_derivatives(c, STATE_B, sigma_b, x, 2)
+    g0, dg0 = jax.jvp(sigma_b, (jnp.asarray(0.0),), (jnp.asarray(1.0),))
+    assert_rel(d[1], rolljax.point_velocity(c, STATE_B, g0, x), 1e-12)
+    rates = rolljax.contact_rates(c, STATE_B, g0)
+    _, accel = jax.jvp(lambda s, g: rolljax.point_velocity(c, s, g, x), (STATE_B, g0), (rates, dg0))
+    assert_rel(d[2], accel, 1e-11)
