@@ -110,6 +110,9 @@ _DERIVATIVES: dict[str, Callable[[Array], Array]] = {
     "atanh": lambda x: 1.0 / (1.0 - x * x),
     "erf": lambda x: (2.0 / _SQRT_PI) * jnp.exp(-x * x),
     "erfc": lambda x: (-2.0 / _SQRT_PI) * jnp.exp(-x * x),
+    # even derivatives written with exp(-|x|): no overflow for large |x| (the value is the primitive's)
+    "tanh": lambda x: (lambda e: 4.0 * e / ((1.0 + e) * (1.0 + e)))(jnp.exp(-2.0 * jnp.abs(x))),
+    "logistic": lambda x: (lambda e: e / ((1.0 + e) * (1.0 + e)))(jnp.exp(-jnp.abs(x))),
 }
 
 
@@ -138,8 +141,6 @@ def _integer_exponent(value: Any) -> int | None:
 _COMPOSITES: dict[str, Callable[..., Array]] = {
     "square": lambda x: x * x,
     "tan": lambda x: jnp.sin(x) / jnp.cos(x),
-    "tanh": lambda x: 1.0 - 2.0 / (jnp.exp(2.0 * x) + 1.0),
-    "logistic": lambda x: 1.0 / (1.0 + jnp.exp(-x)),
     "exp2": lambda x: jnp.exp(x * math.log(2.0)),
 }
 
