@@ -46,11 +46,18 @@ def contact(name):
 
     (The reference's compile time grows quickly with the size of the curves' expressions; a
     sphere on the torus takes ~30 s at order 3, so the tests roll a ball and an ellipsoid, with
-    spin, along random lines of a tilted plane; example B has the curved fixed body, and the
-    benchmark checks the sphere on the torus.)
+    spin, along random lines of a tilted plane, and a ball on a ball; example B has a curved fixed
+    body too, and the benchmark checks the sphere on the torus.)
     """
     if name == "B":
         return examples.viviani_paraboloid(1.0, 0.5)
+    if name == "sphere_sphere":  # a curved fixed body: a ball of radius 0.5 on a ball of radius 1.5
+        rng = np.random.default_rng(3)
+        fixed = rolljax.curve_on_surface(surfaces.sphere(1.5), paths.line(rng.uniform(1.0, 1.4, 2),
+                                                                           rng.uniform(0.4, 0.9, 2)), 1)
+        moving = rolljax.curve_on_surface(surfaces.sphere(0.5), paths.line(rng.uniform(1.0, 1.4, 2),
+                                                                            rng.uniform(0.3, 1.0, 2)), -1)
+        return rolljax.Contact(fixed, moving)
     rng = np.random.default_rng({"ellipsoid_plane": 1, "sphere_plane": 2}[name])
     plane = surfaces.plane((0.1, -0.2, 0.3), (1.0, 0.2, 0.1), (0.3, 1.1, -0.2))
     body = surfaces.ellipsoid(1.5, 1.0, 0.7) if name == "ellipsoid_plane" else surfaces.sphere(0.6)
@@ -92,7 +99,7 @@ def test_taylor_matches_reference_example_b():
     assert_orders(derivatives("B", 1)(STATE_B), taylor, range(2), 1e-13, "order 1 vs 4")
 
 
-@pytest.mark.parametrize("name", ["ellipsoid_plane", "sphere_plane"])
+@pytest.mark.parametrize("name", ["ellipsoid_plane", "sphere_plane", "sphere_sphere"])
 def test_taylor_matches_reference_catalogue(name):
     state = jnp.array([0.3, 0.2])
     reference = derivatives(name, 3, "jacfwd")(state)
