@@ -21,7 +21,7 @@ import os
 import sys
 import time
 from math import comb
-from typing import Sequence
+from typing import Callable, Sequence
 
 import jax
 import jax.numpy as jnp
@@ -256,6 +256,20 @@ def _figure(traj, path: str, radius: float = 1.0, v0: float = 0.5) -> None:
     plt.close(fig)
 
 
+def _write_figure(out, directory: str, name: str, draw: Callable[[str], None]) -> str | None:
+    """``draw(path)`` into ``directory/name`` when matplotlib is installed; the path, or None."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        print("matplotlib is not installed: no figure (pip install 'rolljax[plot]').", file=out)
+        return None
+    os.makedirs(directory, exist_ok=True)
+    path = os.path.join(directory, name)
+    draw(path)
+    print(f"Figure written to {path}", file=out)
+    return path
+
+
 def paper(argv: Sequence[str] | None = None, out=None) -> dict:
     """Run ``rolljax paper``; returns the error summary (used by the tests)."""
     parser = argparse.ArgumentParser(prog="rolljax paper", description=__doc__)
@@ -277,15 +291,7 @@ def paper(argv: Sequence[str] | None = None, out=None) -> dict:
     for key, value in err.items():
         print(f"  {key:28s} {value:.2e}", file=out)
     if not args.no_figure:
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            print("matplotlib is not installed: no figure (pip install 'rolljax[plot]').", file=out)
-        else:
-            os.makedirs(args.out, exist_ok=True)
-            path = os.path.join(args.out, "rolljax_paper.png")
-            _figure(traj, path)
-            print(f"Figure written to {path}", file=out)
+        _write_figure(out, args.out, "rolljax_paper.png", lambda path: _figure(traj, path))
     print(f"Done in {time.perf_counter() - start:.1f} s.", file=out)
     return err
 
@@ -553,15 +559,8 @@ def design(argv: Sequence[str] | None = None, out=None) -> dict:
         print(f"  {name:27s} {value}", file=out)
     figure = None
     if not args.no_figure:
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            print("matplotlib is not installed: no figure (pip install 'rolljax[plot]').", file=out)
-        else:
-            os.makedirs(args.out, exist_ok=True)
-            figure = os.path.join(args.out, "rolljax_design.png")
-            _design_figure(figure, interior, interior0, check)
-            print(f"Figure written to {figure}", file=out)
+        figure = _write_figure(out, args.out, "rolljax_design.png",
+                               lambda path: _design_figure(path, interior, interior0, check))
     seconds = time.perf_counter() - start
     print(f"Done in {seconds:.1f} s.", file=out)
     result = {k: v for k, v in check.items() if k not in ("plane_points", "ball_points")}
