@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
+from ._arclength import speed
 from ._contact import Contact, _check_contact, kinematics_unchecked
 from ._vector import norm
 
@@ -68,15 +69,10 @@ def sigma_function(sigma: Sigma) -> Callable[[Array], Array]:
     return lambda t: value + jnp.zeros_like(t)
 
 
-def _speed(curve, t: Array) -> Array:
-    _, dp = jax.jvp(lambda s: _checks.check_output_shape(curve.point(s), (3,), "point"), (t,), (jnp.ones_like(t),))
-    return norm(dp)
-
-
 def state_rates(contact: Contact, sigma: Callable[[Array], Array], t: Array, state: Array) -> Array:
     """The right-hand side of the state ODE, ``f(t, state)`` (only first derivatives)."""
     s = sigma(t)
-    return jnp.stack([s / _speed(contact.fixed, state[0]), s / _speed(contact.moving, state[1])])
+    return jnp.stack([s / speed(contact.fixed, state[0]), s / speed(contact.moving, state[1])])
 
 
 def _rk4_step(f: Callable, t: Array, y: Array, h: Array) -> Array:
