@@ -96,6 +96,7 @@ from . import _checks
 from ._contact import Contact, _check_contact, kinematics_unchecked
 from ._motion import Sigma, sigma_function, state_rates
 from ._series import derivative_series, expand_mask, ode_series, shift_series
+from ._vector import vee
 
 Array = jax.Array
 
@@ -156,11 +157,6 @@ def _rotation_pose(contact: Contact, sigma: Callable[[Array], Array]) -> Callabl
     return pose
 
 
-def _vee(m: Array) -> Array:
-    """The axial vector of the skew part of ``m`` (last two axes)."""
-    return 0.5 * jnp.stack([m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1)
-
-
 def _motion_taylor(contact: Contact, state: Array, sigma: Callable, order: int) -> MotionDerivatives:
     # omega^(k) comes from R^(k+1) (below), so the pose is expanded to one order more.
     n1 = order + 2
@@ -169,7 +165,7 @@ def _motion_taylor(contact: Contact, state: Array, sigma: Callable, order: int) 
     # [omega]_x = dR/dt R^T: the definition of B's angular velocity, which (16) evaluates
     # (see rolljax._contact); the reference method uses (16) itself, so the tests compare both.
     r = rotation[: order + 1]
-    omega = _vee(jnp.einsum("jab,jkcb->kac", derivative_series(rotation)[: order + 1], shift_series(r)))
+    omega = vee(jnp.einsum("jab,jkcb->kac", derivative_series(rotation)[: order + 1], shift_series(r)))
     return MotionDerivatives(*(_to_derivatives(c) for c in (y[: order + 1], omega, r, translation[: order + 1])))
 
 

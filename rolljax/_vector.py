@@ -41,6 +41,11 @@ def unit(v: jax.Array, degenerate: jax.Array) -> jax.Array:
     return jnp.where(degenerate[..., None], jnp.nan, v / safe[..., None])
 
 
+def vee(m: jax.Array) -> jax.Array:
+    """The axial vector of the skew part of ``m`` (last two axes): ``vee(skew(w)) = w``."""
+    return 0.5 * jnp.stack([m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1)
+
+
 def skew(w: jax.Array) -> jax.Array:
     """The matrix ``[w]_x`` with ``[w]_x @ v = w x v``."""
     z = jnp.zeros_like(w[..., 0])

@@ -30,6 +30,7 @@ from . import _checks
 from ._arclength import arc_length
 from ._contact import Contact, Kinematics, _check_contact, kinematics_unchecked
 from ._curve import Curve
+from ._vector import dot, norm, vee
 
 Array = jax.Array
 
@@ -202,11 +203,10 @@ def orientation_error(rotation: Array, target: Array) -> Array:
     R = _checks.check_array_shape(rotation, "rotation", (3, 3))
     T = _checks.check_array_shape(target, "target", (3, 3))
     M = T.T @ R
-    v = jnp.stack([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
-    sq = jnp.sum(v**2)
+    v = 2.0 * vee(M)  # 2 sin(theta) a
+    sq = dot(v, v)
     small = sq == 0
-    sin_times_2 = jnp.where(small, 0.0, jnp.sqrt(jnp.where(small, 1.0, sq)))
-    angle = jnp.arctan2(0.5 * sin_times_2, 0.5 * (jnp.trace(M) - 1.0))
+    angle = jnp.arctan2(0.5 * norm(v), 0.5 * (jnp.trace(M) - 1.0))
     # at theta = 0 (v = 0, trace 3) use theta^2 ~ |v|^2 / 4, whose gradient is finite;
     # v also vanishes at theta = pi (trace -1), where atan2 gives pi correctly
     return jnp.where(small & (jnp.trace(M) > 1.0), 0.25 * sq, angle**2)
