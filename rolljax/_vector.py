@@ -10,6 +10,13 @@ import jax
 import jax.numpy as jnp
 
 
+def _three(*arrays: jax.Array) -> None:
+    # Trace-time check: a[..., 2] of a 2-vector would silently wrap around to a[..., 0].
+    for x in arrays:
+        if jnp.shape(x)[-1:] != (3,):
+            raise ValueError(f"expected 3-vectors on the last axis, got shape {jnp.shape(x)}")
+
+
 def dot(a: jax.Array, b: jax.Array) -> jax.Array:
     """Dot product of 3-vectors (last axis), by components.
 
@@ -17,11 +24,13 @@ def dot(a: jax.Array, b: jax.Array) -> jax.Array:
     length-3 axis is a separate ``reduce`` that XLA's CPU backend does not fuse with
     the elementwise work around it, while component slices of a stacked vector fold away.
     """
+    _three(a, b)
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
 def cross(a: jax.Array, b: jax.Array) -> jax.Array:
     """Cross product of 3-vectors (last axis)."""
+    _three(a, b)
     ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
     bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
     return jnp.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
