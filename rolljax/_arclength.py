@@ -43,9 +43,8 @@ def speed(curve: Curve, t: Array) -> Array:
 
 
 def _check_quadrature(panels: int, nodes: int) -> None:
-    for value, name in ((panels, "panels"), (nodes, "nodes")):
-        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
-            raise ValueError(f"`{name}` must be a Python int >= 1, got {value!r}.")
+    _checks.static_int(panels, "panels")
+    _checks.static_int(nodes, "nodes")
 
 
 def _length(curve: Curve, t0: Array, t1: Array, panels: int, nodes: int) -> Array:
@@ -116,8 +115,7 @@ def arc_length_inverse(curve: Curve, t0: Array, s: Array, iterations: int = 8, p
     """
     _checks.as_curve(curve)
     _check_quadrature(panels, nodes)
-    if not isinstance(iterations, (int, np.integer)) or iterations < 1:
-        raise ValueError(f"`iterations` must be a Python int >= 1, got {iterations!r}.")
+    _checks.static_int(iterations, "iterations")
     t0 = _checks.as_float_scalar(t0, "t0")
     s = _checks.as_float_scalar(s, "s")
     t = t0 + s / speed(curve, t0)

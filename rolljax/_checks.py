@@ -96,6 +96,17 @@ def check_array_shape(value: Any, name: str, shape: tuple[int | None, ...]) -> j
     return arr
 
 
+def static_int(value: Any, name: str, minimum: int = 1) -> int:
+    """``value`` as a Python int ``>= minimum``; raise naming ``name`` otherwise (bools are refused).
+
+    For the static arguments (numbers of steps, orders, degrees): they fix array shapes or loop
+    lengths, so they cannot be traced or fractional.
+    """
+    if not isinstance(value, (int, np.integer)) or isinstance(value, (bool, np.bool_)) or value < minimum:
+        raise ValueError(f"`{name}` must be a Python int >= {minimum} (it is static), got {value!r}.")
+    return int(value)
+
+
 def check_positive(value: Any, name: str) -> None:
     """Raise if a concrete ``value`` is not strictly positive (traced values pass)."""
     if is_concrete(value):

@@ -111,9 +111,8 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
     out = jax.eval_shape(loss, params)
     if not hasattr(out, "shape") or out.shape != ():
         raise ValueError(f"`loss` must return a scalar, got {getattr(out, 'shape', type(out).__name__)}.")
-    for value, name in ((steps, "steps"), (chunk, "chunk")):
-        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
-            raise ValueError(f"`{name}` must be a Python int >= 1, got {value!r}.")
+    _checks.static_int(steps, "steps")
+    _checks.static_int(chunk, "chunk")
     optimizer = default_optimizer() if optimizer is None else optimizer
     value_and_grad = optax.value_and_grad_from_state(loss)
     uses_state = True
@@ -124,24 +123,37 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
         # on the design examples).
         return jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.asarray(x).dtype), optimizer.init(p))
 
-    try:
-        state = init_state(params)
-        jax.eval_shape(lambda p, s: value_and_grad(p, state=s), params, state)
-    except (KeyError, ValueError, TypeError):
-        uses_state = False  # the optimizer keeps no value/grad in its state: plain value_and_grad
+    state = init_state(params)
+    try:  # an optimizer with a line search keeps the last value and gradient in its state
+        uses_state = optax.tree.get(state, "value") is not None and optax.tree.get(state, "grad") is not None
+    except KeyError:  # found more than once: do not guess which
+        uses_state = False
+    if not uses_state:
         value_and_grad = jax.value_and_grad(loss)
-        state = init_state(params)
+    dtype = jnp.result_type(out.dtype, float)
 
     def one_step(carry, index):
         p, s, done, remaining = carry
-        v, g = value_and_grad(p, state=s) if uses_state else value_and_grad(p)
-        gnorm = _tree_norm(g)
-        finite = jnp.isfinite(v) & _tree_finite(g)
-        stop = done | ~finite | (gnorm <= tol) | (index >= remaining)
-        updates, s_new = optimizer.update(g, s, p, value=v, grad=g, value_fn=loss)
-        p_new = optax.apply_updates(p, updates)
-        keep = lambda new, old: jax.tree.map(lambda a, b: jnp.where(stop, b, a), new, old)  # noqa: E731
-        return (keep(p_new, p), keep(s_new, s), stop, remaining), (v, gnorm, finite, stop)
+
+        def step(_):
+            v, g = value_and_grad(p, state=s) if uses_state else value_and_grad(p)
+            gnorm = _tree_norm(g)
+            finite = jnp.isfinite(v) & _tree_finite(g)
+            stop = ~finite | (gnorm <= tol) | (index >= remaining)
+
+            def update(_):
+                updates, s_new = optimizer.update(g, s, p, value=v, grad=g, value_fn=loss)
+                return optax.apply_updates(p, updates), s_new
+
+            # at the stopping step the loss and gradient are reported, no update is made
+            p_new, s_new = jax.lax.cond(stop, lambda _: (p, s), update, None)
+            return (p_new, s_new, stop, remaining), (v.astype(dtype), gnorm.astype(dtype), finite, stop)
+
+        def idle(_):  # stopped earlier in this chunk: nothing is evaluated
+            nan = jnp.full((), jnp.nan, dtype)
+            return (p, s, done, remaining), (nan, nan, jnp.array(True), jnp.array(True))
+
+        return jax.lax.cond(done, idle, step, None)
 
     @jax.jit
     def run_chunk(p, s, remaining):

@@ -375,9 +375,8 @@ def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates) 
 
 
 def _check_steps(steps: int, substeps: int) -> None:
-    for value, name in ((steps, "steps"), (substeps, "substeps")):
-        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
-            raise ValueError(f"`{name}` must be a Python int >= 1 (it is static), got {value!r}.")
+    _checks.static_int(steps, "steps")
+    _checks.static_int(substeps, "substeps")
 
 
 def _check_surfaces(fixed_surface: Surface, moving_surface: Surface, fixed_orientation: int,

@@ -145,9 +145,8 @@ def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array,
     """
     _check_contact(contact)
     state0 = _checks.as_state(state0, "state0")
-    for value, name in ((steps, "steps"), (substeps, "substeps")):
-        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
-            raise ValueError(f"`{name}` must be a Python int >= 1 (it is static), got {value!r}.")
+    _checks.static_int(steps, "steps")
+    _checks.static_int(substeps, "substeps")
     if callable(sigma):
         sigma_value = jnp.zeros((), state0.dtype)
     else:

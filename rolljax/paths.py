@@ -152,8 +152,7 @@ def bspline(control_points: Array, degree: int = 3) -> Path:
         [4.0, 0.0]
     """
     cp = jnp.asarray(control_points)
-    if not isinstance(degree, int) or degree < 1:
-        raise ValueError(f"`degree` must be a Python int >= 1, got {degree!r}.")
+    degree = _checks.static_int(degree, "degree")
     if cp.ndim != 2 or cp.shape[1] != 2 or cp.shape[0] < degree + 1:
         raise ValueError(
             f"`control_points` must have shape (n, 2) with n >= degree + 1 = {degree + 1}, got shape {cp.shape}."

@@ -78,6 +78,26 @@ def test_state_wrong_shape():
         rolljax.roll(contact, [0.0, 0.0], lambda t: jnp.ones(2), 1.0, 3)
 
 
+def test_static_integer_arguments():
+    """Every static int argument refuses bools, floats and values below its minimum, by name."""
+    contact = examples.disk_on_plane(1.0, 0.5)
+    calls = {
+        "steps": lambda v: rolljax.roll(contact, [0.0, 0.0], 1.0, 1.0, v),
+        "substeps": lambda v: rolljax.roll(contact, [0.0, 0.0], 1.0, 1.0, 4, substeps=v),
+        "panels": lambda v: rolljax.arc_length(contact.fixed, 0.0, 1.0, panels=v),
+        "iterations": lambda v: rolljax.arc_length_inverse(contact.fixed, 0.0, 0.5, iterations=v),
+        "degree": lambda v: paths.bspline(jnp.zeros((5, 2)), degree=v),
+        "chunk": lambda v: rolljax.fit(lambda p: jnp.sum(p**2), jnp.ones(2), steps=2, chunk=v),
+    }
+    for name, call in calls.items():
+        for bad in (True, 2.0, 0, np.bool_(True)):
+            with pytest.raises(ValueError, match=rf"`{name}` must be a Python int >= 1 \(it is static\)"):
+                call(bad)
+    assert rolljax.arc_length(contact.fixed, 0.0, 1.0, panels=np.int64(4)).shape == ()  # numpy ints pass
+    with pytest.raises(ValueError, match=r"`order` must be a Python int >= 0 \(it is static\), got False"):
+        rolljax.motion_derivatives(contact, [0.0, 0.0], 1.0, False)
+
+
 def test_bad_parameters():
     with pytest.raises(ValueError, match=r"`radius` must be a positive number, got -1.0"):
         surfaces.sphere(-1.0)
