@@ -175,21 +175,26 @@ function (wall seconds; CPU seconds in brackets: XLA compiles with 2 threads), r
 compilation. "max rel diff" is the largest difference between the two methods over all fields and
 orders, relative to each derivative's size.
 
-- `method="taylor"` is Taylor mode implemented in `rolljax/_series.py`, not `jax.experimental.jet`:
-  the traced function is evaluated once for the primal values, then one `fori_loop` over the
-  coefficient index k computes coefficient k of every intermediate value of the state ODE and of
-  the pose (each rule is "inputs' coefficient k times primal values, plus a convolution over
-  coefficients 1 .. k-1", and the convolutions of all operations are one batched reduction). The
-  state's recursion y_{k+1} = f_k / (k + 1) closes in the same iteration. Hence a compile time
-  independent of the order, and a run time about linear in it.
+- `method="taylor"` is Taylor mode implemented in `rolljax/_series.py`, not `jax.experimental.jet`.
+  From order 3 on: the traced function is evaluated once for the primal values, then one
+  `fori_loop` over the coefficient index k computes coefficient k of every intermediate value of
+  the state ODE and of the pose (each rule is "inputs' coefficient k times primal values, plus a
+  convolution over coefficients 1 .. k-1"; the convolutions of all operations are one loop over
+  the k - 1 terms, reading only the rows they need). The state's recursion y_{k+1} = f_k / (k + 1)
+  closes in the same iteration. Hence a compile time independent of the order, and a run time
+  about linear in it (plus the convolutions, quadratic, which dominate a large batch). omega is
+  read off R' R^T, so the pose is expanded to order + 1.
+  Up to order 2 the same rules run as straight-line code (no loop, no history buffer; at k = 1
+  the sweep is a jvp) and omega is expanded from (16): 2-7x faster there, where the loop's fixed
+  costs dominate, at the same compile time.
 - `jax.experimental.jet` (`method="jet"`, kept for comparison) unrolls each product into O(order^2)
   scalar operations, and XLA's compile time explodes with them: the jet column above, and, measured
   while building this, 131 s for a jet of order 5 of the kinematics and 16 s for a jet of order 12
   of the torus curve's normal alone. A first vectorised-jet design (one array rule and one while loop
   per primitive) compiled the same contact in 4.4 s; the single-loop design brought it to ~3 s.
-- The reference (`method="jacfwd"`, nested forward mode) compiles about 3x slower per order; it is
-  the faster one to *run* at orders 1 and 2 (it is one straight-line XLA program, while Taylor mode
-  computes coefficients up to order + 1 and pays per-coefficient loop and kernel overheads).
+- The reference (`method="jacfwd"`, nested forward mode) compiles about 3x slower per order and
+  runs slower from order 2 on; at order 1, where both are a single jvp of the kinematics, the two
+  run at about the same speed.
 - Goals of the issue: compile at order 10 under 5 s and at order 20 under 15 s; run time at order
   10 at most 15x that at order 1, for one state and for the batch. See the summary lines above.
 """

@@ -12,7 +12,9 @@ engine behind :func:`rolljax.motion_derivatives` (``method="taylor"``); the modu
 from __future__ import annotations
 
 import collections
+import functools
 import math
+import operator
 from typing import Any, Callable, NamedTuple, Sequence
 
 import jax
@@ -330,54 +332,69 @@ def _shift_rows(r: Array, k: Array) -> Array:
 
 
 class _Pairs(NamedTuple):
-    """The operands of all middle sums, by coefficient, laid out for one fused reduction.
-
-    ``left[n1 - 1 - j]`` holds ``w_j a_j`` (rows reversed) and ``right[n1 + j]`` holds ``b_j``
-    (after ``n1`` rows of zeros), so that ``right[k + 1 + i]`` is ``b_{k - (n1 - 1 - i)}``: the
-    sum over ``j`` becomes a row-wise product of ``left`` with a contiguous slice of ``right``.
-    """
+    """The operands of all middle sums, by coefficient: row ``j`` holds ``w_j a_j`` and ``b_j``."""
 
     left: Array  # (n1, M)
-    right: Array  # (2 n1, M)
+    right: Array  # (n1, M)
 
 
 def _pairs_init(layout: _Layout, row: Array, n1: int) -> _Pairs:
     m = layout.left.shape[0]
-    pairs = _Pairs(jnp.zeros((n1, m), row.dtype), jnp.zeros((2 * n1, m), row.dtype))
+    pairs = _Pairs(jnp.zeros((n1, m), row.dtype), jnp.zeros((n1, m), row.dtype))
     return _pairs_write(layout, pairs, row, jnp.zeros((), jnp.int32))
 
 
 def _pairs_write(layout: _Layout, pairs: _Pairs, row: Array, k: Array) -> _Pairs:
     """Store coefficient ``k`` (``row``: the history values of one sweep)."""
-    n1 = pairs.left.shape[0]
     a = jnp.take(row, layout.left)
     a = jnp.where(layout.weighted, k.astype(row.dtype) * a, a)
-    left = lax.dynamic_update_index_in_dim(pairs.left, a, n1 - 1 - k, 0)
-    right = lax.dynamic_update_index_in_dim(pairs.right, jnp.take(row, layout.right), n1 + k, 0)
+    left = lax.dynamic_update_index_in_dim(pairs.left, a, k, 0)
+    right = lax.dynamic_update_index_in_dim(pairs.right, jnp.take(row, layout.right), k, 0)
     return _Pairs(left, right)
 
 
 def _middle_sums(pairs: _Pairs, k: Array) -> Array:
-    """All ``sum_{j=1}^{k-1} w_j a_j b_{k-j}`` at once, from coefficients ``0 .. k-1``."""
-    n1, m = pairs.left.shape
-    b = lax.dynamic_slice(pairs.right, (k + 1, 0), (n1, m))
-    j = (n1 - 1) - lax.broadcasted_iota(jnp.int32, (n1, 1), 0)
-    inside = (j >= 1) & (j <= k - 1)
-    mids = jnp.sum(jnp.where(inside, pairs.left * b, jnp.zeros((), b.dtype)), axis=0)
-    # Materialize: otherwise XLA fuses this reduction into each of its many consumers.
-    return lax.optimization_barrier(mids)
+    """All ``sum_{j=1}^{k-1} w_j a_j b_{k-j}`` at once, from coefficients ``0 .. k-1``.
+
+    A loop over the terms that reads only the rows it needs: a masked reduction over all rows
+    read and copied ~4x more memory, which is what bounds a batch of states (order 10, 10,000
+    states: 28% less time).  Static bounds and a ``cond`` (``k`` is never batched), so that the
+    loop stays reverse-differentiable.
+    """
+    def term(j, acc):
+        def add(acc):
+            a = lax.dynamic_index_in_dim(pairs.left, j, 0, keepdims=False)
+            return acc + a * lax.dynamic_index_in_dim(pairs.right, k - j, 0, keepdims=False)
+
+        return lax.cond(j < k, add, lambda acc: acc, acc)
+
+    n1 = pairs.left.shape[0]
+    return lax.fori_loop(1, max(n1 - 1, 1), term, jnp.zeros(pairs.left.shape[1:], pairs.left.dtype))
 
 
 class _Sweep:
     """Coefficient ``k >= 1`` of every value, given the primal values and the middle sums."""
 
-    def __init__(self, plan: _Plan, layout: _Layout, primal: dict, reciprocal: dict, history: Array, mids: Array,
-                 k: Array):
+    def __init__(self, plan: _Plan, layout: _Layout, primal: dict, reciprocal: dict, history: Array | None,
+                 mids: Array | None, k: Array, known: dict | None = None, n1: int | None = None):
         self.plan, self.layout, self.primal, self.history, self.mids = plan, layout, primal, history, mids
         self.reciprocal = reciprocal
         self.k = k
-        self.inv_k = 1.0 / k.astype(history.dtype)
+        self.n1 = history.shape[0] if history is not None else n1
+        dtype = history.dtype if history is not None else next(iter(primal.values())).dtype
+        self.inv_k = 1.0 / jnp.asarray(k).astype(dtype)
         self.cur: dict[int, Array] = {}
+        # The unrolled sweep (static k): ``known[r]`` is the list of coefficients 0 .. k-1 of r.
+        self.known = known
+
+    def _mid_unrolled(self, op: _Op, i: int) -> Array:
+        a, b, weighted = _pairs(op)[i]
+        aval, k = op.out_avals[0], self.k
+        if not (self.plan.is_series(a) and self.plan.is_series(b)) or k < 2:
+            return jnp.zeros(aval.shape, aval.dtype)
+        terms = [(float(j) if weighted else 1.0) * _to(self.known[a][j], aval) * _to(self.known[b][k - j], aval)
+                 for j in range(1, k)]
+        return functools.reduce(operator.add, terms)
 
     def p(self, ref: Any, aval: Any = None) -> Array:  # primal value, broadcast to `aval`
         x = ref.value if isinstance(ref, _Lit) else self.primal[ref]
@@ -389,6 +406,8 @@ class _Sweep:
         return jnp.zeros(aval.shape, aval.dtype)
 
     def mid(self, op: _Op, i: int) -> Array:
+        if self.known is not None:  # the unrolled sweep: k is static, the sum is written out
+            return self._mid_unrolled(op, i)
         slot, aval = op.slots[i], op.out_avals[0]
         if slot is None:
             return jnp.zeros(aval.shape, aval.dtype)
@@ -412,7 +431,7 @@ class _Sweep:
     def _dot(self, op):
         (x, y), o = op.ins, op.out_avals[0]
         bind = lambda a, b: _bind(op.prim, op.params, [a, b])[0]  # noqa: E731
-        n1 = self.history.shape[0]
+        n1 = self.n1
         past = self.past
         terms = jax.vmap(bind)(past(x), _shift_rows(past(y), self.k))
         j = np.arange(n1).reshape((n1,) + (1,) * len(o.shape))
@@ -462,13 +481,18 @@ class _Sweep:
 
     def past(self, r: int) -> Array:
         """Coefficients ``0 .. n1 - 1`` of a history value; rows ``k`` and later are still 0."""
+        if self.known is not None:
+            rows = self.known[r]
+            aval = self.plan.avals[r]
+            zeros = [jnp.zeros(aval.shape, aval.dtype)] * (self.n1 - len(rows))
+            return jnp.stack([jnp.asarray(x, aval.dtype) for x in rows] + zeros)
         n1, start = self.history.shape[0], self.layout.columns[r]
         cols = lax.slice_in_dim(self.history, start, start + _size(self.plan.avals[r]), axis=1)
         return cols.reshape((n1,) + self.plan.avals[r].shape)
 
     def _series_so_far(self, ref: Any, aval: Any) -> Array:
         """``(n1 + 1, *shape)``: the known coefficients ``0 .. k - 1`` (zero rows after), then ``k``."""
-        n1 = self.history.shape[0]
+        n1 = self.n1
         if self.plan.is_series(ref):
             r = self.past(ref)
             r = r.reshape((n1,) + (1,) * (len(aval.shape) - (r.ndim - 1)) + r.shape[1:])  # a scalar bound
@@ -539,11 +563,13 @@ def _reciprocals(plan: _Plan, primal: dict) -> dict:
     return {r: 1.0 / (r.value if isinstance(r, _Lit) else primal[r]) for r in refs}
 
 
-def ode_series(fn: Callable, t0: Array, y0: Array, n1: int) -> tuple[Array, Any]:
+def ode_series(fn: Callable, t0: Array, y0: Array, n1: int, unroll: bool = False) -> tuple[Array, Any]:
     """Normalized Taylor coefficients about ``t0`` of the solution of ``y' = rate(t, y)``, ``y(t0) = y0``,
     and of ``aux(t, y(t))``, where ``fn(t, y) = (rate, aux)``; all with a leading axis of ``n1``.
 
-    ``rate`` must have the shape of ``y0``; ``aux`` is any pytree of floating arrays.
+    ``rate`` must have the shape of ``y0``; ``aux`` is any pytree of floating arrays.  With
+    ``unroll=True`` the coefficients are computed by straight-line code instead of one
+    ``fori_loop``: faster to run for small ``n1``, but compile time grows like ``n1**2``.
     """
     avals = [jax.ShapeDtypeStruct(jnp.shape(x), jnp.result_type(x)) for x in (t0, y0)]
     closed, out_shape = jax.make_jaxpr(fn, return_shape=True)(*avals)
@@ -566,6 +592,9 @@ def ode_series(fn: Callable, t0: Array, y0: Array, n1: int) -> tuple[Array, Any]
     primal = _primal_pass(plan, {t_id: t0, y_id: y0})
     first = [jnp.asarray(r.value if isinstance(r, _Lit) else primal[r], s.dtype) for r, s in zip(outs, leaves)]
     reciprocal = _reciprocals(plan, primal)
+    if unroll:
+        results = _unrolled(plan, layout, primal, reciprocal, (t_id, y_id), outs, leaves, first[0].astype(dtype), n1)
+        return _finish(results, y0, n1, out_shape)
     fanout = collections.Counter(r for op in plan.ops if op.kind != "const" for r in op.ins if plan.is_series(r))
     row0 = row(primal, first)
     buffer = _lift(row0, n1, dtype)
@@ -594,6 +623,44 @@ def ode_series(fn: Callable, t0: Array, y0: Array, n1: int) -> tuple[Array, Any]
         buffer, _, _ = lax.fori_loop(1, n1, step, (buffer, pairs, first[0].astype(dtype)))
     results = [lax.slice_in_dim(buffer, int(a), int(b), axis=1).reshape((n1,) + s.shape).astype(s.dtype)
                for a, b, s in zip(starts[:-1], starts[1:], leaves)]
+    return _finish(results, y0, n1, out_shape)
+
+
+def _unrolled(plan: _Plan, layout: _Layout, primal: dict, reciprocal: dict, inputs: tuple[int, int], outs: list,
+              leaves: list, y_1: Array, n1: int) -> list[Array]:
+    """The recursion of :func:`ode_series` written out for a static ``k`` (``unroll=True``).
+
+    The same rules, with the middle sums as explicit sums over the known coefficients (no
+    history buffer, gathers or loop): at ``k = 1`` the sweep is a ``jvp``, and XLA fuses the whole
+    as straight-line code.  Faster for a few coefficients; its size grows like ``n1**2``.
+    """
+    t_id, y_id = inputs
+    fanout = collections.Counter(r for op in plan.ops if op.kind != "const" for r in op.ins if plan.is_series(r))
+    known = {r: [primal[r]] for r in plan.series if r in primal}
+    y_k = y_1
+    for k in range(1, n1):
+        sweep = _Sweep(plan, layout, primal, reciprocal, None, None, k, known=known, n1=n1)
+        sweep.cur[t_id] = jnp.asarray(1.0 if k == 1 else 0.0, plan.avals[t_id].dtype)
+        sweep.cur[y_id] = y_k
+        for op in plan.ops:
+            if op.kind != "const":
+                values = sweep.run(op)
+                if k > 1 and any(fanout[o] > 1 for o in op.outs):
+                    # As in the loop: without, XLA recomputes shared values in each consumer
+                    # (measured 5x slower at n1 = 3 for a batch of sphere_on_torus states).
+                    values = lax.optimization_barrier(values)
+                sweep.cur.update(zip(op.outs, values))
+        for r, value in sweep.cur.items():
+            known[r].append(value)
+        rate = outs[0]
+        y_k = (sweep.cur[rate] if plan.is_series(rate) else jnp.zeros_like(y_k)) / (k + 1)
+    return [jnp.stack([jnp.asarray(x, s.dtype) for x in known[r]]) if plan.is_series(r)
+            else _lift(r.value if isinstance(r, _Lit) else primal[r], n1, s.dtype)
+            for r, s in zip(outs, leaves)]
+
+
+def _finish(results: list[Array], y0: Array, n1: int, out_shape: Any) -> tuple[Array, Any]:
+    dtype = y0.dtype
     rate = results[0]
     k = np.arange(1, n1).reshape((n1 - 1,) + (1,) * y0.ndim)
     y = lax.concatenate([y0[None], rate[:-1] / jnp.asarray(k, dtype)], 0)  # y_{k+1} = rate_k / (k + 1)

@@ -30,15 +30,18 @@ batch with ``jax.vmap``.
   normalized coefficients :math:`y_k = y^{(k)}(0)/k!`, the state's come from the
   standard recursion :math:`y_{k+1} = [f(t, y(t))]_k/(k + 1)`: coefficient
   ``k`` of :math:`f` involves only :math:`y_0, \dots, y_k`, so each pass fixes one
-  more.  The pass is traced once, as the body of a ``jax.lax.fori_loop`` over
-  ``k`` that computes coefficient ``k`` of every intermediate value of the
-  state ODE and of the pose together; compile time does not depend on
-  ``order`` (about 3 s for ``examples.sphere_on_torus()`` on 2 cores, at any
-  order; see ``benchmarks/README.md``); run time grows about linearly with
-  ``order`` (3x from order 1 to 10 for one state, 4x for 10,000 states).
-  :math:`\omega` is read off the rotation, :math:`[\omega]_\times = \dot R R^\top`,
-  which is what (16) evaluates (see :mod:`rolljax._contact`); the reference
-  method below uses (16) itself, and the tests compare the two.
+  more.  From order 3 on, the pass is traced once, as the body of a
+  ``jax.lax.fori_loop`` over ``k`` that computes coefficient ``k`` of every
+  intermediate value of the state ODE and of the pose together; compile time
+  does not depend on ``order`` (about 3 s for ``examples.sphere_on_torus()`` on
+  2 cores, at any order; see ``benchmarks/README.md``); run time grows about
+  linearly with ``order`` for one state, faster for a large batch, where the
+  convolutions (quadratic in ``order``) dominate.  There :math:`\omega` is read
+  off the rotation, :math:`[\omega]_\times = \dot R R^\top`, which is what (16)
+  evaluates (see :mod:`rolljax._contact`).  Up to order 2 the same rules run as
+  straight-line code (``k`` static: at ``k = 1`` the sweep is a ``jvp``) and
+  :math:`\omega` is expanded from (16) directly: faster at those orders.  The
+  tests compare the two paths, and both with the reference.
 * ``"jacfwd"``: the reference.  The state's derivatives are Lie derivatives of
   the vector field, :math:`y^{(k)} = (L_F)^{k-1} f` with :math:`F = (1, f)` on
   :math:`(t, y)`, by nested ``jax.jvp``; then nested forward mode in time
@@ -147,6 +150,16 @@ def _rates(contact: Contact, sigma: Callable[[Array], Array]) -> Callable[[Array
     return lambda t, y: state_rates(contact, sigma, t, y)
 
 
+def _omega_pose(contact: Contact, sigma: Callable[[Array], Array]) -> Callable[[Array, Array], tuple]:
+    """``(t, y) -> (dy/dt, (omega, R, T))``: the state ODE, omega (16) and B's pose."""
+
+    def pose(t: Array, y: Array) -> tuple[Array, tuple[Array, Array, Array]]:
+        kin = kinematics_unchecked(contact, y, sigma(t))
+        return kin.rates, (kin.omega, kin.rotation, kin.translation)
+
+    return pose
+
+
 def _rotation_pose(contact: Contact, sigma: Callable[[Array], Array]) -> Callable[[Array, Array], tuple]:
     """``(t, y) -> (dy/dt, (R, T))``: the state ODE and B's pose, sharing the frame computation."""
 
@@ -157,13 +170,26 @@ def _rotation_pose(contact: Contact, sigma: Callable[[Array], Array]) -> Callabl
     return pose
 
 
+# Up to this order the coefficients are computed by straight-line code (``ode_series(unroll=True)``)
+# and omega is expanded from (16) directly; above it, by the one-loop engine with omega read off
+# the rotation.  Measured on sphere_on_torus, 2 cores (benchmarks/README.md): at orders 1 and 2
+# the unrolled program runs 2-3x faster for a batch and compiles as fast; from order 3 on its
+# compile time grows (10 s at order 3) while the loop's stays at ~3 s.
+_UNROLL_MAX_ORDER = 2
+
+
 def _motion_taylor(contact: Contact, state: Array, sigma: Callable, order: int) -> MotionDerivatives:
+    t0 = jnp.zeros((), state.dtype)
+    if order <= _UNROLL_MAX_ORDER:
+        y, (omega, rotation, translation) = ode_series(_omega_pose(contact, sigma), t0, state, order + 1,
+                                                       unroll=True)
+        return MotionDerivatives(*(_to_derivatives(c) for c in (y, omega, rotation, translation)))
     # omega^(k) comes from R^(k+1) (below), so the pose is expanded to one order more.
     n1 = order + 2
-    t0 = jnp.zeros((), state.dtype)
     y, (rotation, translation) = ode_series(_rotation_pose(contact, sigma), t0, state, n1)
     # [omega]_x = dR/dt R^T: the definition of B's angular velocity, which (16) evaluates
-    # (see rolljax._contact); the reference method uses (16) itself, so the tests compare both.
+    # (see rolljax._contact); a smaller traced function than (16), whose invariants need second
+    # derivatives of the surfaces (measured 1.6x faster at order 10).  The tests compare both.
     r = rotation[: order + 1]
     omega = vee(jnp.einsum("jab,jkcb->kac", derivative_series(rotation)[: order + 1], shift_series(r)))
     return MotionDerivatives(*(_to_derivatives(c) for c in (y[: order + 1], omega, r, translation[: order + 1])))
@@ -264,9 +290,7 @@ def _derivatives(contact: Contact, sigma: Callable | None, state: Array, sigma_v
 
 
 def _check_order(order: Any) -> int:
-    if not isinstance(order, (int, np.integer)) or isinstance(order, bool) or order < 0:
-        raise ValueError(f"`order` must be a Python int >= 0 (it is static), got {order!r}.")
-    return int(order)
+    return _checks.static_int(order, "order", minimum=0)
 
 
 def _check_method(method: Any) -> str:

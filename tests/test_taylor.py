@@ -287,6 +287,47 @@ def test_vmap_and_jit_over_states():
             assert_rel(getattr(batched, field)[i], getattr(single, field), 1e-12, atol_scale=1.0, err_msg=field)
 
 
+def test_unrolled_and_loop_sweeps_agree_on_the_torus():
+    """The two ways of running the recursion (straight-line code, one fori_loop) on a generic contact."""
+    from rolljax._motion import sigma_function
+    from rolljax._taylor import _rotation_pose
+
+    fn = _rotation_pose(examples.sphere_on_torus(), sigma_function(sigma_b))
+    state = jnp.array([0.3, -0.2])
+    for n1 in (1, 2, 4):
+        loop = _ode_series(fn, jnp.asarray(0.0), state, n1)
+        unrolled = _ode_series(fn, jnp.asarray(0.0), state, n1, unroll=True)
+        for a, b in zip(jax.tree.leaves(loop), jax.tree.leaves(unrolled)):
+            assert a.shape[0] == n1
+            assert_rel(b, a, 1e-12, atol_scale=1.0, err_msg=f"n1 = {n1}")
+
+
+def test_low_order_path_matches_the_loop():
+    """Up to order 2 omega is expanded from (16) by unrolled code; from order 3 on it is read off
+    R' R^T by the loop: the two agree on the orders they share (the identity [omega]_x = R' R^T)."""
+    from rolljax import _taylor
+
+    c, state = examples.sphere_on_torus(), jnp.array([0.2, 0.1])
+    assert _taylor._UNROLL_MAX_ORDER == 2
+    low = rolljax.motion_derivatives(c, state, sigma_b, 2)
+    high = rolljax.motion_derivatives(c, state, sigma_b, 3)
+    for field in rolljax.MotionDerivatives._fields:
+        assert_rel(getattr(low, field), getattr(high, field)[:3], 1e-11, atol_scale=1.0, err_msg=field)
+
+
+def test_grad_and_jacfwd_over_the_state_match_finite_differences():
+    # Order 3 runs the loop engine (a fori_loop with a cond inside, which must stay reverse-
+    # differentiable); the unrolled low orders are straight-line code.
+    order = 3
+    c = contact("sphere_plane")  # the fields depend on both state components
+    f = lambda s: rolljax.motion_derivatives(c, s, sigma_b, order).translation[order, 0]  # noqa: E731
+    g_rev, g_fwd = jax.grad(f)(STATE_B), jax.jacfwd(f)(STATE_B)
+    h = 1e-5
+    fd = np.array([(f(STATE_B + h * e) - f(STATE_B - h * e)) / (2 * h) for e in np.eye(2)])
+    assert_rel(g_rev, fd, 1e-7, atol_scale=1.0)
+    assert_rel(g_fwd, g_rev, 1e-12, atol_scale=1.0)
+
+
 @pytest.mark.parametrize("order", [-1, 2.0, True, "3"])
 def test_bad_order(order):
     with pytest.raises(ValueError, match="`order` must be a Python int >= 0"):
@@ -351,14 +392,18 @@ def _elementary():
     ]
 
 
-def test_taylor_rules_against_sympy():
+UNROLL = pytest.mark.parametrize("unroll", [False, True], ids=["loop", "unrolled"])
+
+
+@UNROLL
+def test_taylor_rules_against_sympy(unroll):
     import sympy as sp
 
     order, x0 = 6, 0.7
     pairs = _elementary()
     # y' = 1 makes y = x0 + t, so the auxiliary outputs' coefficients are f^(k)(x0) / k!.
     series = jax.jit(lambda y0: _ode_series(lambda t, y: (jnp.ones_like(y), [f(y) for f, _ in pairs]),
-                                            jnp.zeros_like(y0), y0, order + 1)[1])
+                                            jnp.zeros_like(y0), y0, order + 1, unroll)[1])
     coefficients = series(jnp.asarray(x0))
     x = sp.Symbol("x")
     for i, (_, g) in enumerate(pairs):
@@ -368,11 +413,12 @@ def test_taylor_rules_against_sympy():
         assert_rel(coefficients[i], np.array(expected), 1e-12, atol_scale=1.0, err_msg=f"function {i}: {expr}")
 
 
-def test_taylor_ode_recursion():
+@UNROLL
+def test_taylor_ode_recursion(unroll):
     # y' = -y^2, y(0) = 1: y = 1 / (1 + t);  y' = cos(t) y: y = exp(sin t).
-    y, _ = _ode_series(lambda t, y: (-(y**2), y), jnp.asarray(0.0), jnp.asarray(1.0), 12)
+    y, _ = _ode_series(lambda t, y: (-(y**2), y), jnp.asarray(0.0), jnp.asarray(1.0), 12, unroll)
     assert_rel(y, (-1.0) ** np.arange(12), 1e-14)
-    y, _ = _ode_series(lambda t, y: (jnp.cos(t) * y, y), jnp.asarray(0.0), jnp.asarray(1.0), 6)
+    y, _ = _ode_series(lambda t, y: (jnp.cos(t) * y, y), jnp.asarray(0.0), jnp.asarray(1.0), 6, unroll)
     assert_rel(np.asarray(y) * np.array([1, 1, 2, 6, 24, 120]), [1, 1, 1, 0, -3, -8], 1e-13, atol_scale=1.0)
 
 
@@ -394,7 +440,8 @@ def _at_ties_and_zeros():
     ]
 
 
-def test_taylor_rules_at_ties_and_zeros():
+@UNROLL
+def test_taylor_rules_at_ties_and_zeros(unroll):
     """At a tie of max/min, a zero of abs or a clip bound, the rules follow the side that holds for
     small t > 0 (decided by the first coefficient that differs), so smooth functions written with them
     (hypot, logaddexp, softplus) expand correctly.  Along y = y0 + t + t^2/4 (a rate depending on t)."""
@@ -404,7 +451,7 @@ def test_taylor_rules_at_ties_and_zeros():
     cases = _at_ties_and_zeros()
     y0 = jnp.array([c[0] for c in cases])
     fn = lambda t, y: (jnp.ones_like(y) + 0.5 * t, [f(y[i]) for i, (_, f, _) in enumerate(cases)])  # noqa: E731
-    _, coefficients = _ode_series(fn, jnp.asarray(0.0), y0, order + 1)
+    _, coefficients = _ode_series(fn, jnp.asarray(0.0), y0, order + 1, unroll)
     t = sp.Symbol("t")
     for i, (start, _, g) in enumerate(cases):
         expr = sp.series(g(sp.nsimplify(start) + t + t**2 / 4), t, 0, order + 1).removeO()
