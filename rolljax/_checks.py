@@ -17,7 +17,7 @@ Errors come in three tiers (as in diffrax):
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import jax
 import jax.numpy as jnp
@@ -94,6 +94,37 @@ def check_array_shape(value: Any, name: str, shape: tuple[int | None, ...]) -> j
     if not jnp.issubdtype(arr.dtype, jnp.floating):
         arr = arr.astype(jnp.result_type(float))
     return arr
+
+
+class _ByIdentity:
+    """An unhashable callable made usable as a static ``jax.jit`` argument, compared by identity."""
+
+    __slots__ = ("fn",)
+
+    def __init__(self, fn: Callable) -> None:
+        self.fn = fn
+
+    def __call__(self, *args: Any) -> Any:
+        return self.fn(*args)
+
+    def __hash__(self) -> int:
+        return id(self.fn)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _ByIdentity) and other.fn is self.fn
+
+
+def static_callable(fn: Callable) -> Callable:
+    """``fn`` itself if it is hashable (so a static jit argument), else wrapped to compare by identity.
+
+    rolljax jits its drivers once per set of user functions (surfaces, paths, ``sigma(t)``,
+    ``spin(t)``) with those functions static, so repeated eager calls reuse the compilation.
+    """
+    try:
+        hash(fn)
+    except TypeError:
+        return _ByIdentity(fn)
+    return fn
 
 
 def static_int(value: Any, name: str, minimum: int = 1) -> int:

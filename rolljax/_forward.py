@@ -54,7 +54,8 @@ they jit, vmap and differentiate in forward and reverse mode.
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple, Union
+import functools
+from typing import Any, Callable, NamedTuple, Union
 
 import jax
 import jax.numpy as jnp
@@ -636,30 +637,38 @@ def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: Cont
         raise ValueError(f"`omega_coordinates` must be one of {_OMEGA_COORDINATES}, got {omega_coordinates!r}.")
     _check_steps(steps, substeps)
     c0 = _as_contact_point(contact0)
-    omega_fn = _time_function(omega, "omega", (3,))
-    in_fixed = omega_coordinates == "fixed"
-
-    def evaluate(t: Array, y: Array) -> tuple[_Rates, _Local, _Local]:
-        ga = _local(fixed_surface, y[0:2], oa, "fixed_surface")
-        gb = _local(moving_surface, y[2:4], ob, "moving_surface")
-        w = omega_fn(t)
-        return _forward_rates(ga, gb, y[4], ga.frame.T @ w if in_fixed else w), ga, gb
-
-    def run(y0: Array, duration: Array) -> ForwardTrajectory:
-        times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], True), y0, duration,
-                                                steps, substeps)
-        return _trajectory(times, ys, ga, gb, rates)
-
+    y0 = jnp.concatenate([c0.uv_fixed, c0.uv_moving, c0.angle[None]])
+    omega_fn, omega_value = _split_time_function(omega, "omega", (3,), y0.dtype)
     if _checks.is_concrete(c0):  # fail fast, before compiling the integrator
         _, ga0, gb0 = _geometry(fixed_surface, moving_surface, c0, oa, ob)
         rel0 = _relative(ga0, gb0, c0.angle)
         if _checks.is_concrete(rel0) and bool(_is_singular(rel0)):
             raise ValueError(_singular_message(rel0, "at the initial contact"))
-    y0 = jnp.concatenate([c0.uv_fixed, c0.uv_moving, c0.angle[None]])
-    # One jit for the whole motion, so that eager calls do not dispatch op by op.
-    traj = jax.jit(run)(y0, jnp.asarray(duration, y0.dtype))
+    static = _checks.static_callable
+    traj = _roll_forward(static(fixed_surface), static(moving_surface), omega_fn, oa, ob,
+                         omega_coordinates == "fixed", int(steps), int(substeps), y0,
+                         jnp.asarray(duration, y0.dtype), omega_value)
     _raise_if_not_finite(traj, forward=True)
     return traj
+
+
+# One jit for the whole motion, so that eager calls do not dispatch op by op; once per (surfaces,
+# omega function, orientations, steps), so that new starts, durations or constant omegas reuse it.
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7))
+def _roll_forward(fixed_surface: Surface, moving_surface: Surface, omega_fn: Callable | None, oa: int, ob: int,
+                  in_fixed: bool, steps: int, substeps: int, y0: Array, duration: Array,
+                  omega_value: Array) -> ForwardTrajectory:
+    omega = _time_function(omega_fn if omega_fn is not None else omega_value, "omega", (3,))
+
+    def evaluate(t: Array, y: Array) -> tuple[_Rates, _Local, _Local]:
+        ga = _local(fixed_surface, y[0:2], oa, "fixed_surface")
+        gb = _local(moving_surface, y[2:4], ob, "moving_surface")
+        w = omega(t)
+        return _forward_rates(ga, gb, y[4], ga.frame.T @ w if in_fixed else w), ga, gb
+
+    times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], True), y0, duration,
+                                            steps, substeps)
+    return _trajectory(times, ys, ga, gb, rates)
 
 
 def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool) -> None:
@@ -685,6 +694,22 @@ def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool) -> None:
         f"{where}; the last finite sample is {last}. Between the two the motion reached a singular point of "
         "a chart (such as a sphere's pole), or fixed_path(t) or spin(t) is not finite."
     )
+
+
+def _split_time_function(value: object, name: str, shape: tuple[int, ...], dtype: Any
+                         ) -> tuple[Callable | None, Array]:
+    """``(fn, constant)`` for the jitted drivers: a function of time is a static argument (and
+    ``constant`` a placeholder), a constant is traced (so a new value does not recompile)."""
+    if callable(value):
+        return _checks.static_callable(value), jnp.zeros(shape, dtype)
+    arr = jnp.asarray(value)
+    if arr.shape != shape:
+        raise ValueError(f"`{name}` must be a function of time or an array of shape {shape}, got shape {arr.shape}.")
+    return None, arr.astype(dtype)
+
+
+def _split_spin(spin: Spin, dtype: Any) -> tuple[Callable | None, Array]:
+    return _split_time_function(spin, "spin", (), dtype)
 
 
 def _along_problem(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
@@ -772,15 +797,26 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
     angle0 = _checks.as_float_scalar(angle0, "angle0")
     dtype = jnp.result_type(uv_b0, angle0)
 
-    def run(y0: Array, duration: Array) -> ForwardTrajectory:
-        times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,
-                                                steps, substeps)
-        full = jnp.concatenate([jax.vmap(path)(times), ys], axis=1)
-        return _trajectory(times, full, ga, gb, rates)
-
     y0 = jnp.concatenate([uv_b0.astype(dtype), angle0.astype(dtype)[None]])
     if _checks.is_concrete(y0):  # fail fast on a singular chart, before compiling the integrator
-        _geometry(fixed_surface, moving_surface, ContactPoint(path(y0[0] * 0.0), y0[:2], y0[2]), oa, ob)
-    traj = jax.jit(run)(y0, jnp.asarray(duration, dtype))
+        _geometry(fixed_surface, moving_surface, ContactPoint(path(jnp.zeros((), dtype)), y0[:2], y0[2]), oa, ob)
+    spin_fn, spin_value = _split_spin(spin, dtype)
+    static = _checks.static_callable
+    traj = _roll_along(static(fixed_surface), static(fixed_path), static(moving_surface), spin_fn, oa, ob,
+                       int(steps), int(substeps), y0, jnp.asarray(duration, dtype), spin_value)
     _raise_if_not_finite(traj, forward=False)
     return traj
+
+
+# Jitted once per (surfaces, path, spin function, orientations, steps): repeated eager calls with
+# new starts, durations or numeric spins reuse the compilation (each call used to compile anew).
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7))
+def _roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
+                spin_fn: Callable | None, oa: int, ob: int, steps: int, substeps: int, y0: Array, duration: Array,
+                spin_value: Array) -> ForwardTrajectory:
+    spin = spin_fn if spin_fn is not None else spin_value
+    _, _, path, evaluate = _along_problem(fixed_surface, fixed_path, moving_surface, spin, oa, ob)
+    times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,
+                                            steps, substeps)
+    full = jnp.concatenate([jax.vmap(path)(times), ys], axis=1)
+    return _trajectory(times, full, ga, gb, rates)

@@ -148,7 +148,7 @@ def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array,
     _checks.static_int(steps, "steps")
     _checks.static_int(substeps, "substeps")
     if callable(sigma):
-        sigma_value = jnp.zeros((), state0.dtype)
+        sigma, sigma_value = _checks.static_callable(sigma), jnp.zeros((), state0.dtype)
     else:
         sigma_value, sigma = _checks.as_float_scalar(sigma, "sigma"), None
     traj = _roll(contact, sigma, state0, sigma_value, duration, int(steps), int(substeps))

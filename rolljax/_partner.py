@@ -54,7 +54,7 @@ import numpy as np
 
 from . import _checks
 from ._curve import Curve, curve_on_surface
-from ._forward import ForwardTrajectory, Spin, Surface, _along_problem, _as_rhs
+from ._forward import ForwardTrajectory, Spin, Surface, _along_problem, _as_rhs, _split_spin
 
 Array = jax.Array
 
@@ -161,8 +161,10 @@ def hermite_path(times: Array, values: Array, rates: Array, accelerations: Array
     return path
 
 
-def _rates(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface, spin: Spin,
-           fixed_orientation: int, moving_orientation: int, times: Array, ys: Array) -> tuple[Array, Array]:
+def _rates(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
+           spin_fn: Callable | None, fixed_orientation: int, moving_orientation: int, times: Array, ys: Array,
+           spin_value: Array) -> tuple[Array, Array]:
+    spin = spin_fn if spin_fn is not None else spin_value
     _, _, _, evaluate = _along_problem(fixed_surface, fixed_path, moving_surface, spin, fixed_orientation,
                                        moving_orientation)
 
@@ -177,8 +179,9 @@ def _rates(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_
 
 
 # One jit for all samples: eagerly, the vmapped jvp dispatches op by op (5-6 s measured for the
-# tests' ball on a plane, against 1-2 s to compile).  The callables (and a numeric spin) are static,
-# so calls with the same surfaces and path reuse the compilation; under an outer jit it is inlined.
+# tests' ball on a plane, against 1-2 s to compile).  The callables are static and a numeric spin
+# is traced, so calls with the same surfaces, path (and spin function) reuse the compilation;
+# under an outer jit it is inlined.
 _rates_jit = jax.jit(_rates, static_argnums=(0, 1, 2, 3, 4, 5))
 
 
@@ -218,10 +221,10 @@ def partner_rates(fixed_surface: Surface, fixed_path: Callable[[Array], Array], 
             f"got {type(trajectory).__name__}."
         )
     ys = jnp.concatenate([trajectory.uv_moving, trajectory.angle[:, None]], axis=1)
-    args = (fixed_surface, fixed_path, moving_surface, spin, fixed_orientation, moving_orientation)
-    if callable(spin) or isinstance(spin, (int, float)):
-        return _rates_jit(*args, trajectory.time, ys)
-    return jax.jit(lambda t, y: _rates(*args, t, y))(trajectory.time, ys)  # an array spin: not hashable
+    spin_fn, spin_value = _split_spin(spin, ys.dtype)
+    static = _checks.static_callable
+    return _rates_jit(static(fixed_surface), static(fixed_path), static(moving_surface), spin_fn,
+                      fixed_orientation, moving_orientation, trajectory.time, ys, spin_value)
 
 
 def partner_curve(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,

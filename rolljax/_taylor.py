@@ -349,12 +349,7 @@ def motion_derivatives(contact: Contact, state: Array, sigma: Sigma, order: int,
     order = _check_order(order)
     method = _check_method(method)
     if callable(sigma):
-        try:
-            hash(sigma)
-        except TypeError:  # an unhashable callable cannot be a static argument: no cache
-            result = _METHOD_FUNCTIONS[method](contact, state, sigma_function(sigma), order)
-        else:
-            result = _derivatives(contact, sigma, state, None, order, method)
+        result = _derivatives(contact, _checks.static_callable(sigma), state, None, order, method)
     else:
         result = _derivatives(contact, None, state, _checks.as_float_scalar(sigma, "sigma"), order, method)
     if _checks.is_concrete(result):

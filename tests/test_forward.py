@@ -480,3 +480,42 @@ def test_gradients_forward_reverse_and_finite_differences():
         for leaf in jax.tree_util.tree_leaves(grad_c0):
             assert np.all(np.isfinite(np.asarray(leaf[i])))
     assert np.isnan(float(grad_p[1]))
+
+
+def test_eager_calls_reuse_one_compilation():
+    """roll_forward, roll_along and partner_rates compile once per set of functions and static
+    options: new starts, durations and constant omegas or spins are traced (each call used to
+    compile anew); an unhashable callable is compared by identity."""
+    from rolljax import _forward, _partner
+
+    plane, ball = surfaces.plane(), surfaces.sphere(1.3)
+    line = paths.line([0.0, 0.0], [1.0, 0.3])
+
+    class Spin:  # unhashable (defines __eq__ without __hash__)
+        def __eq__(self, other):
+            return self is other
+
+        def __call__(self, t):
+            return 0.2 * jnp.sin(t)
+
+    spin = Spin()
+    calls = [
+        (_forward._roll_forward, lambda k: rolljax.roll_forward(
+            plane, ball, rolljax.ContactPoint(jnp.zeros(2), jnp.array([1.2 + 0.1 * k, 0.1]), 0.3 * k),
+            jnp.array([0.1 * k, 1.0, 0.2]), duration=1.0 + k, steps=7)),
+        (_forward._roll_along, lambda k: rolljax.roll_along(
+            plane, line, ball, jnp.array([1.1, 0.1 * k]), 0.2 * k, 1.0 + k, 7, spin=0.1 * k)),
+        (_forward._roll_along, lambda k: rolljax.roll_along(
+            plane, line, ball, jnp.array([1.1, 0.1 * k]), 0.2 * k, 1.0 + k, 5, spin=spin)),
+    ]
+    for jitted, call in calls:
+        call(0)
+        size = jitted._cache_size()
+        for k in (1, 2):
+            call(k)
+        assert jitted._cache_size() == size
+    traj = rolljax.roll_along(plane, line, ball, jnp.array([1.1, 0.0]), 0.0, 1.0, 7, spin=0.3)
+    rolljax.partner_rates(plane, line, ball, traj, spin=0.3)
+    size = _partner._rates_jit._cache_size()
+    rolljax.partner_rates(plane, line, ball, traj, spin=0.5)  # a new constant spin: no recompile
+    assert _partner._rates_jit._cache_size() == size
