@@ -94,6 +94,7 @@ _LINEAR = frozenset({
     "dynamic_update_slice", "rev", "copy", "copy_p", "convert_element_type", "cumsum", "reduce_precision",
     "real", "imag", "conj", "complex", "scatter-add", "scatter_add",
 })
+_COMPARISONS = frozenset({"eq", "ne", "lt", "le", "gt", "ge"})
 _ZERO_DERIVATIVE = frozenset({"sign", "floor", "ceil", "round", "stop_gradient"})
 _INLINE = {"jit": "jaxpr", "pjit": "jaxpr", "closed_call": "call_jaxpr", "core_call": "call_jaxpr",
            "remat2": "jaxpr", "checkpoint": "jaxpr", "custom_jvp_call": "call_jaxpr",
@@ -155,6 +156,10 @@ class _Plan:
         self.avals: dict[int, Any] = {}
         self.series: set[int] = set()
         self.sincos: dict[tuple, list[int]] = {}
+        # Values (booleans, indices) that depend on a comparison of series values: the compared
+        # pairs ``(a, b, aval)``.  A select on such a value switches exactly at t = 0 if a pair
+        # ties there (see _Sweep._select).
+        self.ties: dict[int, list[tuple[Any, Any, Any]]] = {}
 
     def new(self, aval: Any, series: bool) -> int:
         i = len(self.avals)
@@ -169,6 +174,12 @@ class _Plan:
     def add(self, kind, prim, params, ins, in_avals, out_avals, series=True, extra=None) -> list[int]:
         outs = [self.new(a, series and _is_float(a)) for a in out_avals]
         self.ops.append(_Op(kind, prim, params, ins, in_avals, outs, out_avals, extra))
+        if kind == "const":  # a value computed from compared series values inherits their pairs
+            inherited = [pair for r in ins if not isinstance(r, _Lit) for pair in self.ties.get(r, [])]
+            if prim.name in _COMPARISONS and any(self.is_series(r) for r in ins):
+                inherited.append((ins[0], ins[1], max(in_avals, key=lambda a: len(a.shape))))
+            if inherited:
+                self.ties.update((o, inherited) for o in outs)
         return outs
 
     def inline(self, jaxpr: Any, consts: Sequence[Any], ins: Sequence[Any]) -> list[Any]:
@@ -211,6 +222,8 @@ class _Plan:
             return [self.inline_fn(lambda i, *xs: lax.select_n(i, *xs), [ins[0], *values],
                                    [in_avals[0]] + [a] * len(values))[0]
                     for a, values in zip(out_avals, zip(*outs))]
+        if name == "select_n" and not isinstance(ins[0], _Lit) and ins[0] in self.ties:
+            return self.add("select", prim, params, ins, in_avals, out_avals, extra=self.ties[ins[0]])
         if name in _LINEAR:
             return self.add("linear", prim, params, ins, in_avals, out_avals)
         if name in ("mul", "dot_general"):
@@ -266,6 +279,8 @@ class _Plan:
                 live.update(r for r in op.ins if not isinstance(r, _Lit))
                 if op.kind == "pow" and not isinstance(op.extra, _Lit):
                     live.add(op.extra)
+                if op.kind == "select":
+                    live.update(r for a, b, _ in op.extra for r in (a, b) if not isinstance(r, _Lit))
         self.ops = kept[::-1]
 
 
@@ -524,6 +539,22 @@ class _Sweep:
         (lo, x, hi), o = op.ins, op.out_avals[0]
         inner = jnp.where(self._side(x, hi, o) > 0, self.c(hi, o), self.c(x, o))
         return [jnp.where(self._side(x, lo, o) < 0, self.c(lo, o), inner)]
+
+    # A select whose predicate compares series values (jnp.where(x == 0, ...), x > 1, ...) takes the
+    # branch chosen at t = 0.  If the compared values tie at t = 0, that branch may hold at t = 0
+    # alone, and where the branches' coefficients differ its expansion is then wrong (jnp.sinc(0)
+    # expands its constant branch): those coefficients are NaN, so that an eager call raises.  (A
+    # value compared with itself, the NaN test x != x, is no tie; nor is a tie whose branches agree.)
+    def _select(self, op):
+        (value,) = self._linear(op)
+        tie = jnp.zeros((), bool)
+        for a, b, aval in op.extra:
+            if a is not b:
+                tie = tie | jnp.any(self.p(a, aval) == self.p(b, aval))
+        o = op.out_avals[0]
+        branches = [self.c(r, o) for r in op.ins[1:]]
+        differ = functools.reduce(operator.or_, [x != branches[0] for x in branches[1:]], jnp.zeros(o.shape, bool))
+        return [jnp.where(tie & differ, jnp.full(o.shape, jnp.nan, o.dtype), value)]
 
     def _rem(self, op):
         (x, y), o = op.ins, op.out_avals[0]

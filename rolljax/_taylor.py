@@ -68,12 +68,15 @@ custom rule is ignored (``jet`` raises on them instead).  ``abs``, ``maximum``,
 decided by the first Taylor coefficient in which their arguments differ, so
 smooth functions written with them expand correctly at a tie or a zero
 (``jnp.hypot``, ``jnp.logaddexp``, ``jax.nn.softplus``; ``sigma = softplus(t)``
-ties at ``t = 0``), and a kink gets its one-sided expansion.  A ``where`` that
-switches exactly at ``t = 0`` gives the branch taken there: ``jnp.sinc`` and
-``jax.scipy.special.xlogy`` at 0, whose custom rules exist for that reason, get
-wrong derivatives.  Loops, sorting, reductions by ``max``/``min``, linear algebra
-(``solve``, ``eigh``, ...) and complex values have no rule when they act on
-differentiated values: a function on the derivative path that needs one raises
+ties at ``t = 0``), and a kink gets its one-sided expansion.  A ``where`` (or
+``cond``) whose predicate compares differentiated values that are equal at
+``t = 0`` may hold at ``t = 0`` alone; where its branches' coefficients differ
+they are NaN instead of the taken branch's (so an eager call raises): this is
+the case of ``jnp.sinc`` and ``jax.scipy.special.xlogy`` at 0, whose custom
+rules exist for that reason; ``method="jacfwd"`` uses those rules.  Loops,
+sorting, reductions by ``max``/``min``, linear algebra (``solve``, ``eigh``,
+...) and complex values have no rule when they act on differentiated values:
+a function on the derivative path that needs one raises
 ``NotImplementedError`` naming the primitive; pass ``method="jacfwd"`` then.
 Literal integer-valued powers (``y ** 2.0``) are expanded as products, finite at
 ``y = 0``.
@@ -358,8 +361,8 @@ def motion_derivatives(contact: Contact, state: Array, sigma: Sigma, order: int,
             raise ValueError(
                 f"the derivatives of the motion at state {np.asarray(state)} are not finite: a curve has "
                 "zero speed or a singular normal there, sigma(t) is not finite, or a function on the "
-                "derivative path is not differentiable to order "
-                f"{order} at that point."
+                f"derivative path is not differentiable to order {order} at that point (or, with method='taylor', "
+                "switches branch there, as jnp.sinc at 0 does: method='jacfwd' uses its custom rule)."
             )
     return result
 

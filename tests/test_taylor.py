@@ -459,6 +459,45 @@ def test_taylor_rules_at_ties_and_zeros(unroll):
         assert_rel(coefficients[i], np.array(expected), 1e-12, atol_scale=1.0, err_msg=f"case {i}: {g(t)}")
 
 
+@UNROLL
+def test_a_where_that_switches_exactly_at_t0_gives_nan_derivatives(unroll):
+    """A select whose compared values tie at t = 0 (but not after) holds at t = 0 alone: where its
+    branches' coefficients differ the expansion would be wrong (jnp.sinc(0) expands its constant
+    branch), so those are NaN; branches with equal coefficients, or values equal for all t, pass."""
+    from rolljax._vector import norm
+
+    def fn(t, y):
+        a, b = y[0], y[1]  # a = t, b = 0.5 + t
+        return jnp.ones_like(y), [
+            jnp.sinc(a),  # tie of a == 0: NaN from coefficient 1 on
+            jnp.sinc(b),  # no tie: the true series
+            jnp.where(b > 0.5, 2.0 * b - 0.5, b * b + 0.25),  # a kink at the tie (slopes 2, 1): NaN
+            jnp.where(b >= 0.5, 1.0, 0.0),  # constant branches: coefficients 0, fine
+            jnp.where(b > 0.5, b * b, b * b),  # equal branches: fine
+            norm(jnp.stack([0.0 * a, 0.0 * b, 0.0 * a])),  # zero for all t: no tie, 0
+        ]
+
+    _, (sinc_a, sinc_b, kink, step, same, zero) = _ode_series(fn, jnp.asarray(0.0), jnp.array([0.0, 0.5]), 4,
+                                                               unroll)
+    assert float(sinc_a[0]) == 1.0 and bool(jnp.all(jnp.isnan(sinc_a[1:])))
+    d1, d2 = jax.grad(jnp.sinc)(0.5), jax.grad(jax.grad(jnp.sinc))(0.5)
+    assert_rel(sinc_b[:3], [jnp.sinc(0.5), d1, d2 / 2], 1e-12, atol_scale=1.0)
+    assert float(kink[0]) == 0.5 and bool(jnp.all(jnp.isnan(kink[1:3]))) and float(kink[3]) == 0.0  # sides agree
+    assert_rel(step, [1.0, 0.0, 0.0, 0.0], 0.0)
+    assert_rel(same, [0.25, 1.0, 1.0, 0.0], 1e-15)
+    assert_rel(zero, [0.0] * 4, 0.0)
+
+
+def test_sinc_at_the_start_raises_and_jacfwd_works():
+    disk = examples.disk_on_plane(2.0, 0.5)
+    sigma = lambda t: 1.0 + 0.5 * jnp.sinc(t)  # noqa: E731  (a custom_jvp whose primal switches at 0)
+    with pytest.raises(ValueError, match="not finite"):
+        rolljax.motion_derivatives(disk, jnp.array([0.3, 0.1]), sigma, 3)
+    d = rolljax.motion_derivatives(disk, jnp.array([0.3, 0.1]), sigma, 3, method="jacfwd")
+    # unit-speed curves: the third derivative of t_fixed is sigma''(0) = 0.5 sinc''(0) = -pi^2 / 6
+    assert abs(float(d.state[3, 0]) + math.pi**2 / 6) < 1e-10
+
+
 def test_rolling_speed_with_a_tie_at_t0():
     # softplus is logaddexp(t, 0): a tie of its max and a zero of its abs exactly at t = 0.
     disk = examples.disk_on_plane(2.0, 0.5)
