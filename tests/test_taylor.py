@@ -4,8 +4,9 @@ Checks, all in float64:
 
 1. Taylor mode against the nested-forward-mode reference (``method="jacfwd"``) on the
    paper's example B and on random contacts from the catalogue.
-2. Closed forms: the disk rolling on a circle (every derivative known), and the angular
-   acceleration differentiated by hand from (16) with the Darboux equations (1).
+2. Closed forms: the disk rolling on a circle (every derivative known; with a time-varying
+   sigma, expanded by sympy to order 8), and the angular acceleration differentiated by hand
+   from (16) with the Darboux equations (1).
 3. The Taylor polynomials predict the motion integrated by ``rolljax.roll``, with the error
    shrinking like ``h^(n+1)``.
 4. Unsupported primitives give a clear error naming them; the reference still works.
@@ -164,6 +165,39 @@ def test_disk_on_circle_closed_form_to_order_10():
                                        ("translation", d.translation[m], translation), ("state", d.state[m], state)]:
             scale = max(float(np.max(np.abs(expected))), 1e-3 * wz**m)
             assert_rel(actual, expected, RTOL_CLOSED, atol_scale=scale, err_msg=f"{name} order {m}")
+
+
+def test_disk_on_circle_with_varying_speed_against_sympy_to_order_8():
+    r"""The disk on a circle again, now with sigma(t) = 1 + 0.3 sin t: every field is a composition
+    through S(t) = t + 0.3 (1 - cos t) (both curves by arc length, s = s0 + S), expanded by sympy.
+
+    theta = k s_A, a = s_B / R;  R = Rz(theta) Ry(a);  T = (sin theta / k, (1 - cos theta) / k, R);
+    omega = sigma(t) ((-sin theta, cos theta, 0) / R + k e_z)  (as in the constant-speed test).
+    """
+    import sympy as sp
+
+    radius, k, order = 2.0, 0.5, 8
+    s_a, s_b = 0.7, -0.4
+    d = rolljax.motion_derivatives(examples.disk_on_plane(radius, k), jnp.array([s_a, s_b]), sigma_b, order)
+    t = sp.Symbol("t")
+    R_, k_ = sp.nsimplify(radius), sp.nsimplify(k)
+    sigma = 1 + sp.Rational(3, 10) * sp.sin(t)
+    big_s = sp.integrate(sigma, (t, 0, t))
+    theta, a = k_ * (sp.nsimplify(s_a) + big_s), (sp.nsimplify(s_b) + big_s) / R_
+    rz = sp.Matrix([[sp.cos(theta), -sp.sin(theta), 0], [sp.sin(theta), sp.cos(theta), 0], [0, 0, 1]])
+    ry = sp.Matrix([[sp.cos(a), 0, sp.sin(a)], [0, 1, 0], [-sp.sin(a), 0, sp.cos(a)]])
+    fields = {
+        "state": [sp.nsimplify(s_a) + big_s, sp.nsimplify(s_b) + big_s],
+        "omega": list(sigma * (sp.Matrix([-sp.sin(theta), sp.cos(theta), 0]) / R_ + sp.Matrix([0, 0, k_]))),
+        "rotation": list(rz * ry),
+        "translation": [sp.sin(theta) / k_, (1 - sp.cos(theta)) / k_, R_],
+    }
+    for name, exprs in fields.items():
+        actual = np.asarray(getattr(d, name)).reshape(order + 1, -1)
+        for i, expr in enumerate(exprs):
+            series = sp.series(expr, t, 0, order + 1).removeO()
+            expected = np.array([float(series.coeff(t, m)) * math.factorial(m) for m in range(order + 1)])
+            assert_rel(actual[:, i], expected, RTOL_CLOSED, atol_scale=1.0, err_msg=f"{name}[{i}]")
 
 
 def _angular_acceleration_by_hand(c, state, sigma, dsigma):
