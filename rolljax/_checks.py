@@ -96,35 +96,28 @@ def check_array_shape(value: Any, name: str, shape: tuple[int | None, ...]) -> j
     return arr
 
 
-class _ByIdentity:
-    """An unhashable callable made usable as a static ``jax.jit`` argument, compared by identity."""
+def call_cached(jitted: Callable, static_argnums: tuple[int, ...], *args: Any) -> Any:
+    """``jitted(*args)``: a module-level ``jax.jit`` with ``static_argnums`` static.
 
-    __slots__ = ("fn",)
-
-    def __init__(self, fn: Callable) -> None:
-        self.fn = fn
-
-    def __call__(self, *args: Any) -> Any:
-        return self.fn(*args)
-
-    def __hash__(self) -> int:
-        return id(self.fn)
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, _ByIdentity) and other.fn is self.fn
-
-
-def static_callable(fn: Callable) -> Callable:
-    """``fn`` itself if it is hashable (so a static jit argument), else wrapped to compare by identity.
-
-    rolljax jits its drivers once per set of user functions (surfaces, paths, ``sigma(t)``,
-    ``spin(t)``) with those functions static, so repeated eager calls reuse the compilation.
+    rolljax jits its drivers once per set of static arguments (the contact or surfaces, a path,
+    ``sigma(t)``/``omega(t)``/``spin(t)`` functions, steps, ...), so later eager calls with new
+    starts or constants reuse the compilation.  A static argument that cannot key that cache
+    (an unhashable object, such as a mutable callable dataclass) is instead closed over by a
+    fresh ``jax.jit`` of the undecorated function: compiled for this call and not kept, so a
+    changed object is never served an old compilation.
     """
     try:
-        hash(fn)
+        hash(tuple(args[i] for i in static_argnums))
     except TypeError:
-        return _ByIdentity(fn)
-    return fn
+        impl = jitted.__wrapped__
+        traced = [a for i, a in enumerate(args) if i not in static_argnums]
+
+        def run(*values: Any) -> Any:
+            it = iter(values)
+            return impl(*[args[i] if i in static_argnums else next(it) for i in range(len(args))])
+
+        return jax.jit(run)(*traced)
+    return jitted(*args)
 
 
 def static_int(value: Any, name: str, minimum: int = 1) -> int:

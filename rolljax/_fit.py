@@ -130,7 +130,9 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
         uses_state = False
     if not uses_state:
         value_and_grad = jax.value_and_grad(loss)
-    dtype = jnp.result_type(out.dtype, float)
+    # the dtypes the loss and the gradient norm have (the idle branch below must match them)
+    v_dtype = jnp.result_type(out.dtype, float)
+    g_dtype = jax.eval_shape(_tree_norm, params).dtype
 
     def one_step(carry, index):
         p, s, done, remaining = carry
@@ -147,11 +149,11 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
 
             # at the stopping step the loss and gradient are reported, no update is made
             p_new, s_new = jax.lax.cond(stop, lambda _: (p, s), update, None)
-            return (p_new, s_new, stop, remaining), (v.astype(dtype), gnorm.astype(dtype), finite, stop)
+            return (p_new, s_new, stop, remaining), (v.astype(v_dtype), gnorm.astype(g_dtype), finite, stop)
 
         def idle(_):  # stopped earlier in this chunk: nothing is evaluated
-            nan = jnp.full((), jnp.nan, dtype)
-            return (p, s, done, remaining), (nan, nan, jnp.array(True), jnp.array(True))
+            nans = jnp.full((), jnp.nan, v_dtype), jnp.full((), jnp.nan, g_dtype)
+            return (p, s, done, remaining), (*nans, jnp.array(True), jnp.array(True))
 
         return jax.lax.cond(done, idle, step, None)
 

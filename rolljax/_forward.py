@@ -317,9 +317,10 @@ def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: Cont
 
     Returns:
         A :class:`ForwardTrajectory`.  ``jax.vmap`` over ``contact0`` (or over
-        parameters of ``omega``) for a batch.  An eager call compiles its
-        integrator once (a few seconds); to reuse the compilation, ``jax.jit``
-        a function that calls this one.
+        parameters of ``omega``) for a batch.  The integrator is compiled once
+        per (surfaces, ``omega`` function, options) and reused by later eager
+        calls with a new start, duration or constant ``omega``; under your own
+        ``jax.jit`` everything is traced.
 
     Raises:
         ValueError: on wrong shapes or options.  In eager calls also when a
@@ -354,10 +355,9 @@ def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: Cont
         rel0 = _relative(ga0, gb0, c0.angle)
         if _checks.is_concrete(rel0) and bool(_is_singular(rel0)):
             raise ValueError(_singular_message(rel0, "at the initial contact"))
-    static = _checks.static_callable
-    traj = _roll_forward(static(fixed_surface), static(moving_surface), omega_fn, oa, ob,
-                         omega_coordinates == "fixed", int(steps), int(substeps), y0,
-                         jnp.asarray(duration, y0.dtype), omega_value)
+    traj = _checks.call_cached(_roll_forward, tuple(range(8)), fixed_surface, moving_surface, omega_fn, oa, ob,
+                               omega_coordinates == "fixed", int(steps), int(substeps), y0,
+                               jnp.asarray(duration, y0.dtype), omega_value)
     _raise_if_not_finite(traj, forward=True)
     return traj
 
@@ -411,7 +411,7 @@ def _split_time_function(value: object, name: str, shape: tuple[int, ...], dtype
     """``(fn, constant)`` for the jitted drivers: a function of time is a static argument (and
     ``constant`` a placeholder), a constant is traced (so a new value does not recompile)."""
     if callable(value):
-        return _checks.static_callable(value), jnp.zeros(shape, dtype)
+        return value, jnp.zeros(shape, dtype)
     arr = jnp.asarray(value)
     if arr.shape != shape:
         raise ValueError(f"`{name}` must be a function of time or an array of shape {shape}, got shape {arr.shape}.")
@@ -511,9 +511,8 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
     if _checks.is_concrete(y0):  # fail fast on a singular chart, before compiling the integrator
         _geometry(fixed_surface, moving_surface, ContactPoint(path(jnp.zeros((), dtype)), y0[:2], y0[2]), oa, ob)
     spin_fn, spin_value = _split_spin(spin, dtype)
-    static = _checks.static_callable
-    traj = _roll_along(static(fixed_surface), static(fixed_path), static(moving_surface), spin_fn, oa, ob,
-                       int(steps), int(substeps), y0, jnp.asarray(duration, dtype), spin_value)
+    traj = _checks.call_cached(_roll_along, tuple(range(8)), fixed_surface, fixed_path, moving_surface, spin_fn, oa,
+                               ob, int(steps), int(substeps), y0, jnp.asarray(duration, dtype), spin_value)
     _raise_if_not_finite(traj, forward=False)
     return traj
 

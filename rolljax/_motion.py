@@ -148,10 +148,11 @@ def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array,
     _checks.static_int(steps, "steps")
     _checks.static_int(substeps, "substeps")
     if callable(sigma):
-        sigma, sigma_value = _checks.static_callable(sigma), jnp.zeros((), state0.dtype)
+        sigma_value = jnp.zeros((), state0.dtype)
     else:
         sigma_value, sigma = _checks.as_float_scalar(sigma, "sigma"), None
-    traj = _roll(contact, sigma, state0, sigma_value, duration, int(steps), int(substeps))
+    traj = _checks.call_cached(_roll, (0, 1, 5, 6), contact, sigma, state0, sigma_value, duration, int(steps),
+                               int(substeps))
     if _checks.is_concrete(traj):
         states, times = np.asarray(traj.state), np.asarray(traj.time)
         bad = ~np.all(np.isfinite(states), axis=-1) | ~np.all(

@@ -221,10 +221,10 @@ def partner_rates(fixed_surface: Surface, fixed_path: Callable[[Array], Array], 
             f"got {type(trajectory).__name__}."
         )
     ys = jnp.concatenate([trajectory.uv_moving, trajectory.angle[:, None]], axis=1)
+    _along_problem(fixed_surface, fixed_path, moving_surface, spin, fixed_orientation, moving_orientation)  # checks
     spin_fn, spin_value = _split_spin(spin, ys.dtype)
-    static = _checks.static_callable
-    return _rates_jit(static(fixed_surface), static(fixed_path), static(moving_surface), spin_fn,
-                      fixed_orientation, moving_orientation, trajectory.time, ys, spin_value)
+    return _checks.call_cached(_rates_jit, tuple(range(6)), fixed_surface, fixed_path, moving_surface, spin_fn,
+                               fixed_orientation, moving_orientation, trajectory.time, ys, spin_value)
 
 
 def partner_curve(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,

@@ -40,7 +40,7 @@ Array = jax.Array
 #    coefficients 1 .. k-1 only), e.g. for a product  (xy)_k = x_0 y_k + x_k y_0 + sum_j x_j y_{k-j}
 #    and for a quotient  v = a / b:  v_k = (a_k - b_k v_0 - sum_j b_j v_{k-j}) / b_0.  The middle
 #    sums of all operations depend on earlier coefficients alone, so they are computed together,
-#    in one reduction at the start of the iteration (_Pairs, _middle_sums); what remains is
+#    by one loop over the terms at the start of the iteration (_Pairs, _middle_sums); what remains is
 #    elementwise.  The state's next coefficient, y_{k+1} = rate_k / (k + 1), is known at the end
 #    of the iteration: the "one pass per coefficient" recursion, for the state and the pose at once.
 #
@@ -178,8 +178,10 @@ class _Plan:
             inherited = [pair for r in ins if not isinstance(r, _Lit) for pair in self.ties.get(r, [])]
             if prim.name in _COMPARISONS and any(self.is_series(r) for r in ins):
                 inherited.append((ins[0], ins[1], max(in_avals, key=lambda a: len(a.shape))))
-            if inherited:
-                self.ties.update((o, inherited) for o in outs)
+            key = lambda r: r if isinstance(r, int) else id(r)  # noqa: E731
+            unique = list({(key(a), key(b)): (a, b, aval) for a, b, aval in inherited}.values())
+            if unique:  # (each comparison once: a boolean graph that re-joins would double them)
+                self.ties.update((o, unique) for o in outs)
         return outs
 
     def inline(self, jaxpr: Any, consts: Sequence[Any], ins: Sequence[Any]) -> list[Any]:
@@ -547,11 +549,14 @@ class _Sweep:
     # value compared with itself, the NaN test x != x, is no tie; nor is a tie whose branches agree.)
     def _select(self, op):
         (value,) = self._linear(op)
+        o = op.out_avals[0]
         tie = jnp.zeros((), bool)
         for a, b, aval in op.extra:
             if a is not b:
-                tie = tie | jnp.any(self.p(a, aval) == self.p(b, aval))
-        o = op.out_avals[0]
+                equal = self.p(a, aval) == self.p(b, aval)
+                # elementwise when the comparison has the select's shape (jnp.where(x == 0, ...) on an
+                # array); otherwise (a predicate reshaped or reduced on the way) any element's tie
+                tie = tie | (equal if tuple(aval.shape) == tuple(o.shape) else jnp.any(equal))
         branches = [self.c(r, o) for r in op.ins[1:]]
         differ = functools.reduce(operator.or_, [x != branches[0] for x in branches[1:]], jnp.zeros(o.shape, bool))
         return [jnp.where(tie & differ, jnp.full(o.shape, jnp.nan, o.dtype), value)]

@@ -352,7 +352,7 @@ def motion_derivatives(contact: Contact, state: Array, sigma: Sigma, order: int,
     order = _check_order(order)
     method = _check_method(method)
     if callable(sigma):
-        result = _derivatives(contact, _checks.static_callable(sigma), state, None, order, method)
+        result = _checks.call_cached(_derivatives, (0, 1, 4, 5), contact, sigma, state, None, order, method)
     else:
         result = _derivatives(contact, None, state, _checks.as_float_scalar(sigma, "sigma"), order, method)
     if _checks.is_concrete(result):

@@ -515,6 +515,8 @@ def test_eager_calls_reuse_one_compilation():
             call(k)
         assert jitted._cache_size() == size
     traj = rolljax.roll_along(plane, line, ball, jnp.array([1.1, 0.0]), 0.0, 1.0, 7, spin=0.3)
+    with pytest.raises(TypeError, match="`fixed_surface` must be callable"):  # checked before anything else
+        rolljax.partner_rates(np.zeros(3), line, ball, traj, spin=jnp.zeros(2))
     rolljax.partner_rates(plane, line, ball, traj, spin=0.3)
     size = _partner._rates_jit._cache_size()
     rolljax.partner_rates(plane, line, ball, traj, spin=0.5)  # a new constant spin: no recompile

@@ -343,8 +343,20 @@ def test_low_order_path_matches_the_loop():
 
     c, state = examples.sphere_on_torus(), jnp.array([0.2, 0.1])
     assert _taylor._UNROLL_MAX_ORDER == 2
-    low = rolljax.motion_derivatives(c, state, sigma_b, 2)
-    high = rolljax.motion_derivatives(c, state, sigma_b, 3)
+    calls = []
+    original = _taylor.ode_series
+
+    def recording(fn, t0, y0, n1, unroll=False):
+        calls.append((n1, unroll))
+        return original(fn, t0, y0, n1, unroll)
+
+    _taylor.ode_series = recording
+    try:  # fresh functions of time, so that both orders are traced here
+        low = rolljax.motion_derivatives(c, state, lambda t: sigma_b(t), 2)
+        high = rolljax.motion_derivatives(c, state, lambda t: sigma_b(t), 3)
+    finally:
+        _taylor.ode_series = original
+    assert calls == [(3, True), (5, False)]  # order 2: unrolled, n1 = order + 1; order 3: the loop
     for field in rolljax.MotionDerivatives._fields:
         assert_rel(getattr(low, field), getattr(high, field)[:3], 1e-11, atol_scale=1.0, err_msg=field)
 
@@ -497,7 +509,9 @@ def test_taylor_rules_at_ties_and_zeros(unroll):
 def test_a_where_that_switches_exactly_at_t0_gives_nan_derivatives(unroll):
     """A select whose compared values tie at t = 0 (but not after) holds at t = 0 alone: where its
     branches' coefficients differ the expansion would be wrong (jnp.sinc(0) expands its constant
-    branch), so those are NaN; branches with equal coefficients, or values equal for all t, pass."""
+    branch), so those are NaN; branches with equal coefficients pass (a norm that is 0 for all t),
+    and so does a value compared with itself.  Only the values at t = 0 are compared: a predicate
+    such as 0 * y == 0 also counts as a tie."""
     from rolljax._vector import norm
 
     def fn(t, y):
@@ -520,6 +534,41 @@ def test_a_where_that_switches_exactly_at_t0_gives_nan_derivatives(unroll):
     assert_rel(step, [1.0, 0.0, 0.0, 0.0], 0.0)
     assert_rel(same, [0.25, 1.0, 1.0, 0.0], 1e-15)
     assert_rel(zero, [0.0] * 4, 0.0)
+
+
+def test_a_tie_in_one_element_leaves_the_others_alone():
+    """The tie check is elementwise for an elementwise where: jnp.sinc of a vector ties at 0 in one
+    component only, and the other component keeps its true series."""
+
+    def fn(t, y):
+        return jnp.ones_like(y), [jnp.sinc(y), jnp.where(y > 0.0, y, 0.5 * y)]
+
+    for unroll in (False, True):
+        _, (sinc, kink) = _ode_series(fn, jnp.asarray(0.0), jnp.array([0.0, 0.5]), 3, unroll)
+        assert bool(jnp.all(jnp.isnan(sinc[1:, 0]))) and bool(jnp.all(jnp.isnan(kink[1:2, 0])))
+        d1, d2 = jax.grad(jnp.sinc)(0.5), jax.grad(jax.grad(jnp.sinc))(0.5)
+        assert_rel(sinc[:, 1], [jnp.sinc(0.5), d1, d2 / 2], 1e-12, atol_scale=1.0)
+        assert_rel(kink[:, 1], [0.5, 1.0, 0.0], 1e-15)
+
+
+def test_a_mutable_sigma_object_is_never_served_an_old_compilation():
+    import dataclasses
+
+    @dataclasses.dataclass  # eq=True: unhashable, so it cannot key a compilation cache
+    class Speed:
+        a: float
+
+        def __call__(self, t):
+            return self.a + 0.0 * t
+
+    disk, sigma = examples.disk_on_plane(2.0, 0.5), Speed(1.0)
+    first = rolljax.motion_derivatives(disk, jnp.array([0.3, 0.1]), sigma, 1)
+    sigma.a = 3.0
+    second = rolljax.motion_derivatives(disk, jnp.array([0.3, 0.1]), sigma, 1)
+    assert_rel(first.state[1], [1.0, 1.0], 1e-15)
+    assert_rel(second.state[1], [3.0, 3.0], 1e-15)
+    traj = rolljax.roll(disk, [0.0, 0.0], sigma, 1.0, 4)
+    assert_rel(traj.state[-1], [3.0, 3.0], 1e-12)
 
 
 def test_sinc_at_the_start_raises_and_jacfwd_works():
