@@ -120,6 +120,21 @@ def call_cached(jitted: Callable, static_argnums: tuple[int, ...], *args: Any) -
     return jitted(*args)
 
 
+def split_time_function(value: Any, name: str, shape: tuple[int, ...], dtype: Any) -> tuple[Callable | None, jax.Array]:
+    """``(fn, constant)`` for the jitted drivers (``sigma``, ``omega``, ``spin``): a function of time
+    is returned as ``fn``, a static argument (``constant`` is then a zero placeholder); a constant
+    is checked for ``shape`` and returned as ``constant``, traced, so a new value does not recompile.
+    """
+    if callable(value):
+        return value, jnp.zeros(shape, dtype)
+    if shape == ():
+        return None, as_float_scalar(value, name).astype(dtype)
+    arr = jnp.asarray(value)
+    if arr.shape != shape:
+        raise ValueError(f"`{name}` must be a function of time or an array of shape {shape}, got shape {arr.shape}.")
+    return None, arr.astype(dtype)
+
+
 def static_int(value: Any, name: str, minimum: int = 1) -> int:
     """``value`` as a Python int ``>= minimum``; raise naming ``name`` otherwise (bools are refused).
 

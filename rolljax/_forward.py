@@ -43,7 +43,7 @@ they jit, vmap and differentiate in forward and reverse mode.
 from __future__ import annotations
 
 import functools
-from typing import Any, Callable, NamedTuple, Union
+from typing import Callable, NamedTuple, Union
 
 import jax
 import jax.numpy as jnp
@@ -257,9 +257,7 @@ def _time_function(value: object, name: str, shape: tuple[int, ...]) -> Callable
             return _checks.check_output_shape(value(t), shape, what).astype(t.dtype)
 
         return fn
-    arr = jnp.asarray(value)
-    if arr.shape != shape:
-        raise ValueError(f"`{name}` must be a function of time or an array of shape {shape}, got shape {arr.shape}.")
+    _, arr = _checks.split_time_function(value, name, shape, jnp.result_type(float))
     return lambda t: arr.astype(t.dtype) + jnp.zeros(shape, t.dtype)
 
 
@@ -349,7 +347,7 @@ def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: Cont
     _check_steps(steps, substeps)
     c0 = _as_contact_point(contact0)
     y0 = jnp.concatenate([c0.uv_fixed, c0.uv_moving, c0.angle[None]])
-    omega_fn, omega_value = _split_time_function(omega, "omega", (3,), y0.dtype)
+    omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), y0.dtype)
     if _checks.is_concrete(c0):  # fail fast, before compiling the integrator
         _, ga0, gb0 = _geometry(fixed_surface, moving_surface, c0, oa, ob)
         rel0 = _relative(ga0, gb0, c0.angle)
@@ -404,22 +402,6 @@ def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool) -> None:
         f"{where}; the last finite sample is {last}. Between the two the motion reached a singular point of "
         "a chart (such as a sphere's pole), or fixed_path(t) or spin(t) is not finite."
     )
-
-
-def _split_time_function(value: object, name: str, shape: tuple[int, ...], dtype: Any
-                         ) -> tuple[Callable | None, Array]:
-    """``(fn, constant)`` for the jitted drivers: a function of time is a static argument (and
-    ``constant`` a placeholder), a constant is traced (so a new value does not recompile)."""
-    if callable(value):
-        return value, jnp.zeros(shape, dtype)
-    arr = jnp.asarray(value)
-    if arr.shape != shape:
-        raise ValueError(f"`{name}` must be a function of time or an array of shape {shape}, got shape {arr.shape}.")
-    return None, arr.astype(dtype)
-
-
-def _split_spin(spin: Spin, dtype: Any) -> tuple[Callable | None, Array]:
-    return _split_time_function(spin, "spin", (), dtype)
 
 
 def _along_problem(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
@@ -510,7 +492,7 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
     y0 = jnp.concatenate([uv_b0.astype(dtype), angle0.astype(dtype)[None]])
     if _checks.is_concrete(y0):  # fail fast on a singular chart, before compiling the integrator
         _geometry(fixed_surface, moving_surface, ContactPoint(path(jnp.zeros((), dtype)), y0[:2], y0[2]), oa, ob)
-    spin_fn, spin_value = _split_spin(spin, dtype)
+    spin_fn, spin_value = _checks.split_time_function(spin, "spin", (), dtype)
     traj = _checks.call_cached(_roll_along, tuple(range(8)), fixed_surface, fixed_path, moving_surface, spin_fn, oa,
                                ob, int(steps), int(substeps), y0, jnp.asarray(duration, dtype), spin_value)
     _raise_if_not_finite(traj, forward=False)

@@ -147,10 +147,7 @@ def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array,
     state0 = _checks.as_state(state0, "state0")
     _checks.static_int(steps, "steps")
     _checks.static_int(substeps, "substeps")
-    if callable(sigma):
-        sigma_value = jnp.zeros((), state0.dtype)
-    else:
-        sigma_value, sigma = _checks.as_float_scalar(sigma, "sigma"), None
+    sigma, sigma_value = _checks.split_time_function(sigma, "sigma", (), state0.dtype)
     traj = _checks.call_cached(_roll, (0, 1, 5, 6), contact, sigma, state0, sigma_value, duration, int(steps),
                                int(substeps))
     if _checks.is_concrete(traj):

@@ -54,7 +54,7 @@ import numpy as np
 
 from . import _checks
 from ._curve import Curve, curve_on_surface
-from ._forward import ForwardTrajectory, Spin, Surface, _along_problem, _as_rhs, _split_spin
+from ._forward import ForwardTrajectory, Spin, Surface, _along_problem, _as_rhs
 
 Array = jax.Array
 
@@ -222,7 +222,7 @@ def partner_rates(fixed_surface: Surface, fixed_path: Callable[[Array], Array], 
         )
     ys = jnp.concatenate([trajectory.uv_moving, trajectory.angle[:, None]], axis=1)
     _along_problem(fixed_surface, fixed_path, moving_surface, spin, fixed_orientation, moving_orientation)  # checks
-    spin_fn, spin_value = _split_spin(spin, ys.dtype)
+    spin_fn, spin_value = _checks.split_time_function(spin, "spin", (), ys.dtype)
     return _checks.call_cached(_rates_jit, tuple(range(6)), fixed_surface, fixed_path, moving_surface, spin_fn,
                                fixed_orientation, moving_orientation, trajectory.time, ys, spin_value)
 

@@ -628,10 +628,12 @@ def ode_series(fn: Callable, t0: Array, y0: Array, n1: int, unroll: bool = False
     primal = _primal_pass(plan, {t_id: t0, y_id: y0})
     first = [jnp.asarray(r.value if isinstance(r, _Lit) else primal[r], s.dtype) for r, s in zip(outs, leaves)]
     reciprocal = _reciprocals(plan, primal)
-    if unroll:
-        results = _unrolled(plan, layout, primal, reciprocal, (t_id, y_id), outs, leaves, first[0].astype(dtype), n1)
-        return _finish(results, y0, n1, out_shape)
+    # how many rules read each value (shared values are materialized, see the barriers below)
     fanout = collections.Counter(r for op in plan.ops if op.kind != "const" for r in op.ins if plan.is_series(r))
+    if unroll:
+        results = _unrolled(plan, layout, primal, reciprocal, fanout, (t_id, y_id), outs, leaves,
+                            first[0].astype(dtype), n1)
+        return _finish(results, y0, n1, out_shape)
     row0 = row(primal, first)
     buffer = _lift(row0, n1, dtype)
     pairs = _pairs_init(layout, row0, n1)
@@ -662,8 +664,8 @@ def ode_series(fn: Callable, t0: Array, y0: Array, n1: int, unroll: bool = False
     return _finish(results, y0, n1, out_shape)
 
 
-def _unrolled(plan: _Plan, layout: _Layout, primal: dict, reciprocal: dict, inputs: tuple[int, int], outs: list,
-              leaves: list, y_1: Array, n1: int) -> list[Array]:
+def _unrolled(plan: _Plan, layout: _Layout, primal: dict, reciprocal: dict, fanout: collections.Counter,
+              inputs: tuple[int, int], outs: list, leaves: list, y_1: Array, n1: int) -> list[Array]:
     """The recursion of :func:`ode_series` written out for a static ``k`` (``unroll=True``).
 
     The same rules, with the middle sums as explicit sums over the known coefficients (no
@@ -671,7 +673,6 @@ def _unrolled(plan: _Plan, layout: _Layout, primal: dict, reciprocal: dict, inpu
     as straight-line code.  Faster for a few coefficients; its size grows like ``n1**2``.
     """
     t_id, y_id = inputs
-    fanout = collections.Counter(r for op in plan.ops if op.kind != "const" for r in op.ins if plan.is_series(r))
     known = {r: [primal[r]] for r in plan.series if r in primal}
     y_k = y_1
     for k in range(1, n1):

@@ -153,24 +153,16 @@ def _rates(contact: Contact, sigma: Callable[[Array], Array]) -> Callable[[Array
     return lambda t, y: state_rates(contact, sigma, t, y)
 
 
-def _omega_pose(contact: Contact, sigma: Callable[[Array], Array]) -> Callable[[Array, Array], tuple]:
-    """``(t, y) -> (dy/dt, (omega, R, T))``: the state ODE, omega (16) and B's pose."""
+def _rates_and_pose(contact: Contact, sigma: Callable[[Array], Array], with_omega: bool) -> Callable:
+    """``(t, y) -> (dy/dt, (omega, R, T))`` (or ``(R, T)`` without omega): the state ODE and B's pose,
+    sharing the frame computation; the function :func:`ode_series` expands."""
 
-    def pose(t: Array, y: Array) -> tuple[Array, tuple[Array, Array, Array]]:
+    def fn(t: Array, y: Array) -> tuple[Array, tuple]:
         kin = kinematics_unchecked(contact, y, sigma(t))
-        return kin.rates, (kin.omega, kin.rotation, kin.translation)
+        pose = (kin.rotation, kin.translation)
+        return kin.rates, ((kin.omega, *pose) if with_omega else pose)
 
-    return pose
-
-
-def _rotation_pose(contact: Contact, sigma: Callable[[Array], Array]) -> Callable[[Array, Array], tuple]:
-    """``(t, y) -> (dy/dt, (R, T))``: the state ODE and B's pose, sharing the frame computation."""
-
-    def pose(t: Array, y: Array) -> tuple[Array, tuple[Array, Array]]:
-        kin = kinematics_unchecked(contact, y, sigma(t))
-        return kin.rates, (kin.rotation, kin.translation)
-
-    return pose
+    return fn
 
 
 # Up to this order the coefficients are computed by straight-line code (``ode_series(unroll=True)``)
@@ -184,12 +176,12 @@ _UNROLL_MAX_ORDER = 2
 def _motion_taylor(contact: Contact, state: Array, sigma: Callable, order: int) -> MotionDerivatives:
     t0 = jnp.zeros((), state.dtype)
     if order <= _UNROLL_MAX_ORDER:
-        y, (omega, rotation, translation) = ode_series(_omega_pose(contact, sigma), t0, state, order + 1,
+        y, (omega, rotation, translation) = ode_series(_rates_and_pose(contact, sigma, True), t0, state, order + 1,
                                                        unroll=True)
         return MotionDerivatives(*(_to_derivatives(c) for c in (y, omega, rotation, translation)))
     # omega^(k) comes from R^(k+1) (below), so the pose is expanded to one order more.
     n1 = order + 2
-    y, (rotation, translation) = ode_series(_rotation_pose(contact, sigma), t0, state, n1)
+    y, (rotation, translation) = ode_series(_rates_and_pose(contact, sigma, False), t0, state, n1)
     # [omega]_x = dR/dt R^T: the definition of B's angular velocity, which (16) evaluates
     # (see rolljax._contact); a smaller traced function than (16), whose invariants need second
     # derivatives of the surfaces (measured 1.6x faster at order 10).  The tests compare both.
@@ -286,7 +278,7 @@ _METHOD_FUNCTIONS = {"taylor": _motion_taylor, "jacfwd": _motion_jacfwd, "jet": 
 # does): an eager call then compiles once per (contact, sigma, order, method) and is cached,
 # instead of dispatching the primal pass op by op.  Under an outer jit or vmap it is inlined.
 @functools.partial(jax.jit, static_argnums=(0, 1, 4, 5))
-def _derivatives(contact: Contact, sigma: Callable | None, state: Array, sigma_value: Array | None, order: int,
+def _derivatives(contact: Contact, sigma: Callable | None, state: Array, sigma_value: Array, order: int,
                  method: str) -> MotionDerivatives:
     sigma_fn = sigma_function(sigma if sigma is not None else sigma_value)
     return _METHOD_FUNCTIONS[method](contact, state, sigma_fn, order)
@@ -351,10 +343,8 @@ def motion_derivatives(contact: Contact, state: Array, sigma: Sigma, order: int,
     state = _checks.as_state(state)
     order = _check_order(order)
     method = _check_method(method)
-    if callable(sigma):
-        result = _checks.call_cached(_derivatives, (0, 1, 4, 5), contact, sigma, state, None, order, method)
-    else:
-        result = _derivatives(contact, None, state, _checks.as_float_scalar(sigma, "sigma"), order, method)
+    sigma, sigma_value = _checks.split_time_function(sigma, "sigma", (), state.dtype)
+    result = _checks.call_cached(_derivatives, (0, 1, 4, 5), contact, sigma, state, sigma_value, order, method)
     if _checks.is_concrete(result):
         leaves = [np.asarray(x) for x in result]
         if not all(np.all(np.isfinite(x)) for x in leaves):

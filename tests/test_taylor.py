@@ -324,16 +324,17 @@ def test_vmap_and_jit_over_states():
 def test_unrolled_and_loop_sweeps_agree_on_the_torus():
     """The two ways of running the recursion (straight-line code, one fori_loop) on a generic contact."""
     from rolljax._motion import sigma_function
-    from rolljax._taylor import _rotation_pose
+    from rolljax._taylor import _rates_and_pose
 
-    fn = _rotation_pose(examples.sphere_on_torus(), sigma_function(sigma_b))
     state = jnp.array([0.3, -0.2])
-    for n1 in (1, 2, 4):
-        loop = _ode_series(fn, jnp.asarray(0.0), state, n1)
-        unrolled = _ode_series(fn, jnp.asarray(0.0), state, n1, unroll=True)
-        for a, b in zip(jax.tree.leaves(loop), jax.tree.leaves(unrolled)):
-            assert a.shape[0] == n1
-            assert_rel(b, a, 1e-12, atol_scale=1.0, err_msg=f"n1 = {n1}")
+    for with_omega in (False, True):  # the loop's function and the one the unrolled path runs
+        fn = _rates_and_pose(examples.sphere_on_torus(), sigma_function(sigma_b), with_omega)
+        for n1 in (1, 2, 4):
+            loop = _ode_series(fn, jnp.asarray(0.0), state, n1)
+            unrolled = _ode_series(fn, jnp.asarray(0.0), state, n1, unroll=True)
+            for a, b in zip(jax.tree.leaves(loop), jax.tree.leaves(unrolled)):
+                assert a.shape[0] == n1
+                assert_rel(b, a, 1e-12, atol_scale=1.0, err_msg=f"n1 = {n1}, omega {with_omega}")
 
 
 def test_low_order_path_matches_the_loop():
