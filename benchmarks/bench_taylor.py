@@ -94,8 +94,19 @@ def measure(c, states, order, method, repeats, batch_repeats):
     return {
         "compile": w1, "compile_cpu": c1, "compile_batch": wb, "compile_batch_cpu": cb,
         "single": run_timed(f1, (one,), repeats), "batch": run_timed(fb, (states,), batch_repeats),
-        "value": f1(one),
+        "value": f1(one), "compiled": (f1, fb),
     }
+
+
+def interleaved_ratios(low, high, one, states, rounds=15):
+    """Median over rounds of time(high) / time(low), one state and batch, the two timed back to
+    back in each round (a noisy machine slows both alike); each single time is a median of 20 calls."""
+    ratios = {"single": [], "batch": []}
+    for _ in range(rounds):
+        for kind, (index, args, calls) in {"single": (0, (one,), 20), "batch": (1, (states,), 1)}.items():
+            times = [run_timed(f["compiled"][index], args, calls) for f in (low, high)]
+            ratios[kind].append(times[1] / times[0])
+    return {k: (float(np.median(v)), float(np.min(v)), float(np.max(v))) for k, v in ratios.items()}
 
 
 def main():
@@ -151,8 +162,12 @@ def main():
         table.append("| " + " | ".join(cells) + " |")
     summary = []
     if at10:
-        summary.append(f"taylor, order 10 vs order 1: run time x{at10['single'] / base['single']:.1f} (one state), "
-                       f"x{at10['batch'] / base['batch']:.1f} ({n:,} states).")
+        summary.append(f"taylor, order 10 vs order 1, from the table: run time x{at10['single'] / base['single']:.1f} "
+                       f"(one state), x{at10['batch'] / base['batch']:.1f} ({n:,} states).")
+        r = interleaved_ratios(base, at10, states[0], states)
+        summary.append(f"taylor, order 10 vs order 1, timed back to back in 15 rounds: median x{r['single'][0]:.1f} "
+                       f"(rounds {r['single'][1]:.1f} to {r['single'][2]:.1f}) for one state, x{r['batch'][0]:.1f} "
+                       f"({r['batch'][1]:.1f} to {r['batch'][2]:.1f}) for {n:,} states.")
     worst = max(r["taylor"]["compile"] for r in rows)
     summary.append(f"taylor compile (wall, one state): {min(r['taylor']['compile'] for r in rows):.2f} to "
                    f"{worst:.2f} s over orders {orders[0]} to {orders[-1]}; "
@@ -179,11 +194,15 @@ orders, relative to each derivative's size.
   From order 3 on: the traced function is evaluated once for the primal values, then one
   `fori_loop` over the coefficient index k computes coefficient k of every intermediate value of
   the state ODE and of the pose (each rule is "inputs' coefficient k times primal values, plus a
-  convolution over coefficients 1 .. k-1"; the convolutions of all operations are one loop over
-  the k - 1 terms, reading only the rows they need). The state's recursion y_{k+1} = f_k / (k + 1)
-  closes in the same iteration. Hence a compile time independent of the order, and a run time
-  about linear in it (plus the convolutions, quadratic, which dominate a large batch). omega is
-  read off R' R^T, so the pose is expanded to order + 1.
+  convolution over coefficients 1 .. k-1"; the convolutions of all operations are one fused sum
+  per k, a `switch` on k between sums written out, reading only the rows they need). The state's
+  recursion y_{k+1} = f_k / (k + 1) closes in the same iteration. Hence a compile time independent
+  of the order, and a run time about linear in it (plus the convolutions, quadratic). omega is
+  read off R' R^T, so the pose is expanded to order + 1. Under `vmap` the loop runs on chunks of
+  states whose coefficient history is about 4 MB (`rolljax/_chunked.py`, a `custom_vmap` with a
+  `custom_jvp` so that both modes of differentiation still work): for 10,000 states at order 10
+  the history is about 0.5 GB, and each iteration streamed it from memory (the chunks measured
+  about 2x faster on this machine, 2026-12-17).
   Up to order 2 the same rules run as straight-line code (no loop, no history buffer; at k = 1
   the sweep is a jvp) and omega is expanded from (16): 2-7x faster there, where the loop's fixed
   costs dominate, at the same compile time.

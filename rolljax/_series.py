@@ -23,6 +23,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
+from ._chunked import chunked
+
 Array = jax.Array
 
 # ----------------------------------------------------------------------------------------------
@@ -40,9 +42,12 @@ Array = jax.Array
 #    coefficients 1 .. k-1 only), e.g. for a product  (xy)_k = x_0 y_k + x_k y_0 + sum_j x_j y_{k-j}
 #    and for a quotient  v = a / b:  v_k = (a_k - b_k v_0 - sum_j b_j v_{k-j}) / b_0.  The middle
 #    sums of all operations depend on earlier coefficients alone, so they are computed together,
-#    by one loop over the terms at the start of the iteration (_Pairs, _middle_sums); what remains is
+#    in one fused pass at the start of the iteration (_Pairs, _middle_sums); what remains is
 #    elementwise.  The state's next coefficient, y_{k+1} = rate_k / (k + 1), is known at the end
 #    of the iteration: the "one pass per coefficient" recursion, for the state and the pose at once.
+# 3. Under vmap, the loop runs on chunks of states whose coefficient history fits in cache
+#    (rolljax._chunked): for 10,000 states at order 10 the history is ~0.5 GB, and every
+#    iteration streamed it from memory (measured 2x the time of chunks of ~4 MB).
 #
 # Why not jax.experimental.jet: its rules unroll every product into O(order^2) scalar operations.
 # Measured on 2 cores for sphere_on_torus: jet of the kinematics compiles in 4 s at order 1 and
@@ -373,20 +378,22 @@ def _pairs_write(layout: _Layout, pairs: _Pairs, row: Array, k: Array) -> _Pairs
 def _middle_sums(pairs: _Pairs, k: Array) -> Array:
     """All ``sum_{j=1}^{k-1} w_j a_j b_{k-j}`` at once, from coefficients ``0 .. k-1``.
 
-    A loop over the terms that reads only the rows it needs: a masked reduction over all rows
-    read and copied ~4x more memory, which is what bounds a batch of states (order 10, 10,000
-    states: 28% less time).  Static bounds and a ``cond`` (``k`` is never batched), so that the
-    loop stays reverse-differentiable.
+    A ``switch`` on ``k`` (never batched) between the sums for each ``k`` written out with
+    static rows: one fused pass that reads the ``2 (k - 1)`` rows it needs.  (A loop over the
+    terms, which re-reads and re-writes the accumulator for each, measured ~13% slower overall at
+    order 10 for 10,000 states; a masked sum over all rows reads them all, and was slower still.)
+    Reverse-differentiable, as a ``switch`` with an unbatched index is.
     """
-    def term(j, acc):
-        def add(acc):
-            a = lax.dynamic_index_in_dim(pairs.left, j, 0, keepdims=False)
-            return acc + a * lax.dynamic_index_in_dim(pairs.right, k - j, 0, keepdims=False)
-
-        return lax.cond(j < k, add, lambda acc: acc, acc)
-
     n1 = pairs.left.shape[0]
-    return lax.fori_loop(1, max(n1 - 1, 1), term, jnp.zeros(pairs.left.shape[1:], pairs.left.dtype))
+
+    def branch(k: int) -> Callable[[_Pairs], Array]:
+        def total(pairs: _Pairs) -> Array:
+            terms = [pairs.left[j] * pairs.right[k - j] for j in range(1, k)]
+            return functools.reduce(operator.add, terms) if terms else jnp.zeros_like(pairs.left[0])
+
+        return total
+
+    return lax.switch(k, [branch(k) for k in range(n1)], pairs)
 
 
 class _Sweep:
@@ -625,43 +632,62 @@ def ode_series(fn: Callable, t0: Array, y0: Array, n1: int, unroll: bool = False
         pieces = [x.astype(dtype) for x in pieces]
         return jnp.concatenate(pieces)
 
-    primal = _primal_pass(plan, {t_id: t0, y_id: y0})
-    first = [jnp.asarray(r.value if isinstance(r, _Lit) else primal[r], s.dtype) for r, s in zip(outs, leaves)]
-    reciprocal = _reciprocals(plan, primal)
     # how many rules read each value (shared values are materialized, see the barriers below)
     fanout = collections.Counter(r for op in plan.ops if op.kind != "const" for r in op.ins if plan.is_series(r))
+
+    def run(t0: Array, y0: Array) -> list[Array]:
+        primal = _primal_pass(plan, {t_id: t0, y_id: y0})
+        first = [jnp.asarray(r.value if isinstance(r, _Lit) else primal[r], s.dtype) for r, s in zip(outs, leaves)]
+        reciprocal = _reciprocals(plan, primal)
+        if unroll:
+            return _unrolled(plan, layout, primal, reciprocal, fanout, (t_id, y_id), outs, leaves,
+                             first[0].astype(dtype), n1)
+        row0 = row(primal, first)
+        buffer = _lift(row0, n1, dtype)
+        pairs = _pairs_init(layout, row0, n1)
+
+        def step(k: Array, carry: tuple[Array, _Pairs, Array]) -> tuple[Array, _Pairs, Array]:
+            buffer, pairs, y_k = carry
+            sweep = _Sweep(plan, layout, primal, reciprocal, buffer, _middle_sums(pairs, k), k)
+            sweep.cur[t_id] = (k == 1).astype(t0.dtype)
+            sweep.cur[y_id] = y_k
+            for op in plan.ops:
+                if op.kind != "const":
+                    values = sweep.run(op)
+                    if _shared(op, fanout):
+                        # XLA's CPU fusion recomputes cheap shared values in every consumer; barriers
+                        # on them measured 30% less compile and run time for sphere_on_torus.
+                        values = lax.optimization_barrier(values)
+                    sweep.cur.update(zip(op.outs, values))
+            current = row(sweep.cur, [sweep.cur[r] if plan.is_series(r) else jnp.zeros(s.shape, s.dtype)
+                                      for r, s in zip(outs, leaves)])
+            rate_k = lax.slice_in_dim(current, int(starts[0]), int(starts[1])).reshape(y0.shape)
+            buffer = lax.dynamic_update_index_in_dim(buffer, current, k, 0)
+            return buffer, _pairs_write(layout, pairs, current, k), rate_k / (k + 1).astype(dtype)
+
+        if n1 > 1:
+            buffer, _, _ = lax.fori_loop(1, n1, step, (buffer, pairs, first[0].astype(dtype)))
+        return [lax.slice_in_dim(buffer, int(a), int(b), axis=1).reshape((n1,) + s.shape).astype(s.dtype)
+                for a, b, s in zip(starts[:-1], starts[1:], leaves)]
+
     if unroll:
-        results = _unrolled(plan, layout, primal, reciprocal, fanout, (t_id, y_id), outs, leaves,
-                            first[0].astype(dtype), n1)
-        return _finish(results, y0, n1, out_shape)
-    row0 = row(primal, first)
-    buffer = _lift(row0, n1, dtype)
-    pairs = _pairs_init(layout, row0, n1)
+        return _finish(run(t0, y0), y0, n1, out_shape)
+    # Under vmap, the loop runs over chunks of states whose history fits in cache (see _chunked).
+    per_state = 8 * n1 * (2 * layout.left.shape[0] + int(starts[-1]))
+    return _finish(chunked(run, _chunk_size(per_state))(t0, y0), y0, n1, out_shape)
 
-    def step(k: Array, carry: tuple[Array, _Pairs, Array]) -> tuple[Array, _Pairs, Array]:
-        buffer, pairs, y_k = carry
-        sweep = _Sweep(plan, layout, primal, reciprocal, buffer, _middle_sums(pairs, k), k)
-        sweep.cur[t_id] = (k == 1).astype(t0.dtype)
-        sweep.cur[y_id] = y_k
-        for op in plan.ops:
-            if op.kind != "const":
-                values = sweep.run(op)
-                if any(fanout[o] > 1 for o in op.outs):
-                    # XLA's CPU fusion recomputes cheap shared values in every consumer; barriers
-                    # on them measured 30% less compile and run time for sphere_on_torus.
-                    values = lax.optimization_barrier(values)
-                sweep.cur.update(zip(op.outs, values))
-        current = row(sweep.cur, [sweep.cur[r] if plan.is_series(r) else jnp.zeros(s.shape, s.dtype)
-                                  for r, s in zip(outs, leaves)])
-        rate_k = lax.slice_in_dim(current, int(starts[0]), int(starts[1])).reshape(y0.shape)
-        buffer = lax.dynamic_update_index_in_dim(buffer, current, k, 0)
-        return buffer, _pairs_write(layout, pairs, current, k), rate_k / (k + 1).astype(dtype)
 
-    if n1 > 1:
-        buffer, _, _ = lax.fori_loop(1, n1, step, (buffer, pairs, first[0].astype(dtype)))
-    results = [lax.slice_in_dim(buffer, int(a), int(b), axis=1).reshape((n1,) + s.shape).astype(s.dtype)
-               for a, b, s in zip(starts[:-1], starts[1:], leaves)]
-    return _finish(results, y0, n1, out_shape)
+def _shared(op: _Op, fanout: collections.Counter) -> bool:
+    """Whether an operation's outputs are read by more than one rule (then materialized)."""
+    return any(fanout[o] > 1 for o in op.outs)
+
+
+# Under vmap the loop runs on chunks of about this many bytes of history (pairs and buffer).
+_CHUNK_BYTES = 4 << 20
+
+
+def _chunk_size(per_state: int) -> int:
+    return int(np.clip(_CHUNK_BYTES // max(per_state, 1), 16, 512))
 
 
 def _unrolled(plan: _Plan, layout: _Layout, primal: dict, reciprocal: dict, fanout: collections.Counter,

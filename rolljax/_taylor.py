@@ -36,7 +36,10 @@ batch with ``jax.vmap``.
   does not depend on ``order`` (about 3 s for ``examples.sphere_on_torus()`` on
   2 cores, at any order; see ``benchmarks/README.md``); run time grows about
   linearly with ``order`` for one state, faster for a large batch, where the
-  convolutions (quadratic in ``order``) dominate.  There :math:`\omega` is read
+  convolutions (quadratic in ``order``) weigh more.  Under ``jax.vmap`` the loop
+  runs on chunks of states whose coefficient history fits in cache (about 4 MB;
+  :mod:`rolljax._chunked`), with the same values and derivatives as a plain
+  ``vmap``.  There :math:`\omega` is read
   off the rotation, :math:`[\omega]_\times = \dot R R^\top`, which is what (16)
   evaluates (see :mod:`rolljax._contact`).  Up to order 2 the same rules run as
   straight-line code (``k`` static: at ``k = 1`` the sweep is a ``jvp``) and

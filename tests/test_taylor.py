@@ -321,6 +321,29 @@ def test_vmap_and_jit_over_states():
             assert_rel(getattr(batched, field)[i], getattr(single, field), 1e-12, atol_scale=1.0, err_msg=field)
 
 
+def test_a_batch_larger_than_a_chunk(monkeypatch):
+    """Under vmap the loop engine runs chunks of states (rolljax._chunked): with the chunk made 16
+    states, 37 states run as 3 chunks (the last padded); the values are the per-state ones."""
+    from rolljax import _series
+
+    monkeypatch.setattr(_series, "_CHUNK_BYTES", 1)  # the smallest chunk, 16 states
+    assert _series._chunk_size(10**6) == 16
+    sigma = lambda t: sigma_b(t)  # noqa: E731  (a fresh function: traced with the small chunk)
+    states = jnp.asarray(np.random.default_rng(5).uniform(-0.8, 0.8, (37, 2)))
+    c = contact("sphere_plane")  # built outside the jit below (the cache must not hold tracers)
+    md = lambda s: rolljax.motion_derivatives(c, s, sigma, 3)  # noqa: E731
+    batched = jax.jit(jax.vmap(md))
+    assert "length=3" in str(jax.make_jaxpr(batched)(states))  # three chunks of 16
+    out = batched(states)
+    for i in (0, 15, 16, 31, 32, 36):  # both ends of each chunk
+        single = md(states[i])
+        for field in rolljax.MotionDerivatives._fields:
+            assert_rel(getattr(out, field)[i], getattr(single, field), 1e-12, atol_scale=1.0, err_msg=field)
+    # (Reverse mode goes through the chunked function's custom_jvp rule, a jvp of the engine:
+    # test_grad_and_jacfwd_over_the_state_match_finite_differences takes the same path unbatched,
+    # and tests/test_chunked.py differentiates through the chunks.)
+
+
 def test_unrolled_and_loop_sweeps_agree_on_the_torus():
     """The two ways of running the recursion (straight-line code, one fori_loop) on a generic contact."""
     from rolljax._motion import sigma_function
