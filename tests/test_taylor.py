@@ -323,7 +323,8 @@ def test_vmap_and_jit_over_states():
 
 def test_a_batch_larger_than_a_chunk(monkeypatch):
     """Under vmap the loop engine runs chunks of states (rolljax._chunked): with the chunk made 16
-    states, 37 states run as 3 chunks (the last padded); the values are the per-state ones."""
+    states, 37 states run as 3 chunks (the last padded); the values are the per-state ones, and a
+    batch over a contact parameter matches a closed form."""
     from rolljax import _series
 
     monkeypatch.setattr(_series, "_CHUNK_BYTES", 1)  # the smallest chunk, 16 states
@@ -339,6 +340,20 @@ def test_a_batch_larger_than_a_chunk(monkeypatch):
         single = md(states[i])
         for field in rolljax.MotionDerivatives._fields:
             assert_rel(getattr(out, field)[i], getattr(single, field), 1e-12, atol_scale=1.0, err_msg=field)
+    # A batch over a contact parameter (closed over by the engine's traced function, 20 radii in
+    # two chunks): the disk on a circle, whose omega^(m) = sigma/R (sigma k)^m e2(theta + m pi/2)
+    # for m >= 1 (test_disk_on_circle_closed_form_to_order_10).
+    k, speed, s_a = 0.5, 1.3, 0.7
+    radii = jnp.linspace(0.5, 3.0, 20)
+    by_radius = jax.jit(jax.vmap(lambda r: rolljax.motion_derivatives(
+        examples.disk_on_plane(r, k), jnp.array([s_a, 0.2]), speed, 3).omega))
+    assert "length=2" in str(jax.make_jaxpr(by_radius)(radii))  # two chunks of 16
+    omega = by_radius(radii)
+    for m in (1, 2, 3):
+        phase = k * s_a + m * np.pi / 2
+        e2 = np.stack([-np.sin(phase), np.cos(phase), 0.0])
+        expected = (speed / np.asarray(radii))[:, None] * (speed * k) ** m * e2[None]
+        assert_rel(omega[:, m], expected, 1e-10, atol_scale=float(np.max(np.abs(expected))), err_msg=f"order {m}")
     # (Reverse mode goes through the chunked function's custom_jvp rule, a jvp of the engine:
     # test_grad_and_jacfwd_over_the_state_match_finite_differences takes the same path unbatched,
     # and tests/test_chunked.py differentiates through the chunks.)
