@@ -673,7 +673,7 @@ def ode_series(fn: Callable, t0: Array, y0: Array, n1: int, unroll: bool = False
     if unroll:
         return _finish(run(t0, y0), y0, n1, out_shape)
     # Under vmap, the loop runs over chunks of states whose history fits in cache (see _chunked).
-    per_state = 8 * n1 * (2 * layout.left.shape[0] + int(starts[-1]))
+    per_state = np.dtype(dtype).itemsize * n1 * (2 * layout.left.shape[0] + int(starts[-1]))
     return _finish(chunked(run, _chunk_size(per_state))(t0, y0), y0, n1, out_shape)
 
 
@@ -708,7 +708,7 @@ def _unrolled(plan: _Plan, layout: _Layout, primal: dict, reciprocal: dict, fano
         for op in plan.ops:
             if op.kind != "const":
                 values = sweep.run(op)
-                if k > 1 and any(fanout[o] > 1 for o in op.outs):
+                if k > 1 and _shared(op, fanout):
                     # As in the loop: without, XLA recomputes shared values in each consumer
                     # (measured 5x slower at n1 = 3 for a batch of sphere_on_torus states).
                     values = lax.optimization_barrier(values)
