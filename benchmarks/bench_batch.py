@@ -188,6 +188,37 @@ def scipy_loop(R, v0, s0, duration, steps, rtol, method="RK45"):
     return out
 
 
+def closed_form_roll(duration, steps, batch_major):
+    """The same RK4 on the state ODE written by hand with the closed-form speeds (26) and sqrt(1 + u^2).
+
+    ``batch_major=False``: one contact's scan, vmapped (what ``roll`` under vmap compiles to);
+    ``True``: one scan whose carry holds all contacts as ``(N,)`` arrays.
+    """
+    h = duration / steps
+
+    def f(t, a, b, r):
+        g = sigma_fn(t)
+        return g / (r * jnp.sqrt(1.0 + jnp.cos(0.5 * a) ** 2)), g / jnp.sqrt(1.0 + b**2)
+
+    def solve(r, s0):
+        def step(carry, _):
+            t, a, b = carry
+            k1 = f(t, a, b, r)
+            k2 = f(t + h / 2, a + h / 2 * k1[0], b + h / 2 * k1[1], r)
+            k3 = f(t + h / 2, a + h / 2 * k2[0], b + h / 2 * k2[1], r)
+            k4 = f(t + h, a + h * k3[0], b + h * k3[1], r)
+            a = a + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            b = b + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+            return (t + h, a, b), jnp.stack([a, b], -1)
+
+        _, ys = jax.lax.scan(step, (jnp.zeros((), s0.dtype), s0[..., 0], s0[..., 1]), None, length=steps)
+        return jnp.concatenate([s0[None], ys])
+
+    if batch_major:
+        return jax.jit(lambda R, v0, s0: solve(R, s0).transpose(1, 0, 2))
+    return jax.jit(jax.vmap(lambda r, v, s: solve(r, s)))
+
+
 def bench_roll(n_contacts, steps, duration=3.0):
     R, v0, s0 = contacts(n_contacts)
     run = roll_batched(duration, steps)
@@ -215,12 +246,21 @@ def bench_roll(n_contacts, steps, duration=3.0):
         if best is None or t_sub < best[2]:
             best = (method, rtol, t_sub)
     method, rtol, _ = best
-    t_ours = median_time(lambda: run(*args), 5)
+    hand = {k: closed_form_roll(duration, steps, k) for k in (False, True)}
+    for fn in hand.values():
+        np.testing.assert_allclose(np.asarray(fn(*args)), ours, rtol=0, atol=1e-12)
+    times = {"ours": [], False: [], True: []}
+    for _ in range(7):  # interleaved
+        times["ours"].append(median_time(lambda: run(*args), 1))
+        for k, fn in hand.items():
+            times[k].append(median_time(lambda fn=fn: fn(*args), 1))
+    t_ours, t_hand, t_hand_bm = (float(np.median(times[k])) for k in ("ours", False, True))
     t0 = time.perf_counter()
     sp = scipy_loop(R, v0, s0, duration, steps, rtol, method)
     t_sp = time.perf_counter() - t0
     err_sp = float(np.max(np.abs(sp - ref)))
-    return dict(compile=compile_time, ours=t_ours, scipy=t_sp, rtol=rtol, method=method, err_ours=err_ours, err_scipy=err_sp)
+    return dict(compile=compile_time, ours=t_ours, scipy=t_sp, rtol=rtol, method=method, err_ours=err_ours,
+                err_scipy=err_sp, hand=t_hand, hand_batch_major=t_hand_bm)
 
 
 def main(argv=None):
@@ -247,6 +287,10 @@ def main(argv=None):
     print(f"roll, {100 if args.quick else 1000} contacts x 1,000 steps: rolljax batched {r['ours']:.3f} s "
           f"(compile {r['compile']:.1f} s, max state error {r['err_ours']:.1e}); scipy solve_ivp loop ({r['method']}, "
           f"rtol {r['rtol']:.0e}) {r['scipy']:.2f} s (max error {r['err_scipy']:.1e}); ratio {r['scipy'] / r['ours']:.0f}x")
+    print(f"the same RK4 written by hand with the closed-form speeds, jitted JAX: vmapped {r['hand']:.3f} s "
+          f"(scipy / it {r['scipy'] / r['hand']:.0f}x, rolljax / it {r['ours'] / r['hand']:.2f}); batch-major "
+          f"{r['hand_batch_major']:.3f} s (scipy / it {r['scipy'] / r['hand_batch_major']:.0f}x, rolljax / it "
+          f"{r['ours'] / r['hand_batch_major']:.2f}); medians of 7 interleaved rounds")
 
 
 if __name__ == "__main__":

@@ -251,25 +251,30 @@ For every curve above: the frame is orthonormal and right-handed; the Frenet cur
 d e_i/ds = C e, hold for the frame's derivative taken by autodiff.
 """),
     ("code", r"""
-rows = []
-for name, (surf, ur, vr, path) in catalogue.items():
+def identity_errors(surf, path, t):
+    # the largest violation of each identity at the parameters t (jitted: one program per surface)
     curve = rolljax.curve_on_surface(surf, path)
-    t = jnp.linspace(0.05, 0.95, 50)
     frame = jax.vmap(lambda x: rolljax.darboux_frame(curve, x))(t)
     inv = jax.vmap(lambda x: rolljax.invariants(curve, x))(t)
     F = frame.matrix()
-    ortho = float(jnp.max(jnp.abs(jnp.einsum("nji,njk->nik", F, F) - jnp.eye(3))))
+    ortho = jnp.max(jnp.abs(jnp.einsum("nji,njk->nik", F, F) - jnp.eye(3)))
     d1 = jax.vmap(jax.jacfwd(curve.point))(t); d2 = jax.vmap(jax.jacfwd(jax.jacfwd(curve.point)))(t)
     kappa = jnp.linalg.norm(jnp.cross(d1, d2), axis=-1) / jnp.linalg.norm(d1, axis=-1) ** 3
-    frenet = float(jnp.max(jnp.abs(jnp.hypot(inv.kg, inv.kn) - kappa)))
+    frenet = jnp.max(jnp.abs(jnp.hypot(inv.kg, inv.kn) - kappa))
     curv = jax.vmap(lambda x: rolljax.surface_curvatures(surf, path(x)))(t)
     c, sn = jnp.sum(frame.e1 * curv.d1, -1), jnp.sum(frame.e1 * curv.d2, -1)
-    euler = float(jnp.max(jnp.abs(inv.kn - (curv.k1 * c**2 + curv.k2 * sn**2))))
-    torsion = float(jnp.max(jnp.abs(inv.tau_g - (curv.k2 - curv.k1) * sn * c)))
+    euler = jnp.max(jnp.abs(inv.kn - (curv.k1 * c**2 + curv.k2 * sn**2)))
+    torsion = jnp.max(jnp.abs(inv.tau_g - (curv.k2 - curv.k1) * sn * c))
     dF = jax.vmap(jax.jacfwd(lambda x: rolljax.darboux_frame(curve, x)))(t)
     sp = inv.speed[:, None]
-    darboux = float(jnp.max(jnp.abs(dF.e1 - sp * (inv.kg[:, None] * frame.e2 + inv.kn[:, None] * frame.e3))))
-    rows.append((name, ortho, frenet, euler, torsion, darboux))
+    darboux = jnp.max(jnp.abs(dF.e1 - sp * (inv.kg[:, None] * frame.e2 + inv.kn[:, None] * frame.e3)))
+    return ortho, frenet, euler, torsion, darboux
+
+t = jnp.linspace(0.05, 0.95, 50)
+rows = []
+for name, (surf, ur, vr, path) in catalogue.items():
+    errors = jax.jit(lambda t: identity_errors(surf, path, t))(t)
+    rows.append((name, *map(float, errors)))
 print(f"{'surface':14s} {'orthonorm.':>11s} {'Frenet':>11s} {'Euler kn':>11s} {'Euler τg':>11s} {'Darboux e1':>11s}")
 for r in rows:
     print(f"{r[0]:14s} " + " ".join(f"{x:11.1e}" for x in r[1:]))
