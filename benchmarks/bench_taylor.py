@@ -1,6 +1,7 @@
 """Any-order derivatives of the rolling motion (issue 3): Taylor mode against nested jacfwd.
 
     python benchmarks/bench_taylor.py [--quick] [--contact torus|B] [--write]
+    python benchmarks/bench_taylor.py --ratio-only   # orders 1 and 10 only: compile and run-time ratios
 
 For orders 1 .. 10, 15 and 20, on a generic contact (``rolljax.examples.sphere_on_torus()``
 by default; ``--contact B`` for the paper's example B), float64, sigma = 1 + 0.3 sin t, prints
@@ -115,7 +116,18 @@ def main():
     parser.add_argument("--contact", default="torus", choices=["torus", "B"])
     parser.add_argument("--budget", type=float, default=60.0, help="max predicted reference compile, s")
     parser.add_argument("--write", action="store_true", help="write the table into benchmarks/README.md")
+    parser.add_argument("--ratio-only", action="store_true",
+                        help="only orders 1 and 10 of taylor: compile times and the back-to-back run-time ratios")
     args = parser.parse_args()
+    if args.ratio_only:
+        c, states = contact_and_states(args.contact, BATCH)
+        low, high = (measure(c, states, order, "taylor", 20, 3) for order in (1, 10))
+        r = interleaved_ratios(low, high, states[0], states)
+        print(f"XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}: compile order 1 {low['compile']:.2f} s, order 10 "
+              f"{high['compile']:.2f} s; order 10 / order 1 back to back in 15 rounds: one state median "
+              f"x{r['single'][0]:.1f} ({r['single'][1]:.1f} to {r['single'][2]:.1f}), {BATCH:,} states median "
+              f"x{r['batch'][0]:.1f} ({r['batch'][1]:.1f} to {r['batch'][2]:.1f})")
+        return
 
     orders = [1, 2, 10, 20] if args.quick else list(range(1, 11)) + [15, 20]
     n = 1_000 if args.quick else BATCH
