@@ -80,9 +80,15 @@ def test_jacfwd_and_grad_wrt_state_and_sigma():
     np.testing.assert_allclose(
         jax.jacfwd(lambda g: rolljax.angular_velocity(contact, s0, g))(2.0), rolljax.angular_velocity(contact, s0, 1.0), rtol=1e-13
     )
-    # second derivatives through everything
-    H = jax.hessian(lambda s: jnp.sum(rolljax.point_velocity(contact, s, 1.0, jnp.array([0.1, 0.2, 0.3])) ** 2))(s0)
+    # second derivatives through everything (on example B: the torus's Hessian compiles 2x longer)
+    b = examples.viviani_paraboloid(1.0, 0.5)
+    speed2 = lambda s: jnp.sum(rolljax.point_velocity(b, s, 1.0, jnp.array([0.1, 0.2, 0.3])) ** 2)  # noqa: E731
+    H = jax.hessian(speed2)(s0)
     np.testing.assert_allclose(H, H.T, rtol=1e-10, atol=1e-12)
+    grad = jax.jit(jax.grad(speed2))
+    for k in range(2):
+        e = jnp.zeros(2).at[k].set(1e-5)
+        np.testing.assert_allclose(H[:, k], (grad(s0 + e) - grad(s0 - e)) / 2e-5, rtol=1e-6, atol=1e-8)
 
 
 def test_everything_jits():
