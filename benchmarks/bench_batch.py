@@ -19,6 +19,7 @@ matching accuracy.  Ratios, not seconds, are the result: the machine is shared.
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import platform
 import subprocess
@@ -171,6 +172,13 @@ def roll_batched(duration, steps):
     return run
 
 
+def closed_form_rates(xp, t, a, b, r):
+    """The state ODE of example B by hand, with the speeds (26) ``r sqrt(1 + cos^2(a/2))`` and
+    ``sqrt(1 + b^2)``; ``xp`` is numpy (for scipy) or jax.numpy."""
+    g = 1.0 + 0.3 * xp.sin(t)
+    return g / (r * xp.sqrt(1.0 + xp.cos(0.5 * a) ** 2)), g / xp.sqrt(1.0 + b**2)
+
+
 def scipy_loop(R, v0, s0, duration, steps, rtol, method="RK45"):
     from scipy.integrate import solve_ivp
 
@@ -180,8 +188,7 @@ def scipy_loop(R, v0, s0, duration, steps, rtol, method="RK45"):
         r = R[i]
 
         def rhs(t, y):
-            sg = 1.0 + 0.3 * np.sin(t)
-            return [sg / (r * np.sqrt(1.0 + np.cos(0.5 * y[0]) ** 2)), sg / np.sqrt(1.0 + y[1] ** 2)]
+            return closed_form_rates(np, t, y[0], y[1], r)
 
         sol = solve_ivp(rhs, (0.0, duration), s0[i], method=method, t_eval=t_eval, rtol=rtol, atol=rtol * 1e-2)
         out[i] = sol.y.T
@@ -189,16 +196,13 @@ def scipy_loop(R, v0, s0, duration, steps, rtol, method="RK45"):
 
 
 def closed_form_roll(duration, steps, batch_major):
-    """The same RK4 on the state ODE written by hand with the closed-form speeds (26) and sqrt(1 + u^2).
+    """The same RK4 on the state ODE written by hand with :func:`closed_form_rates`.
 
     ``batch_major=False``: one contact's scan, vmapped (what ``roll`` under vmap compiles to);
     ``True``: one scan whose carry holds all contacts as ``(N,)`` arrays.
     """
     h = duration / steps
-
-    def f(t, a, b, r):
-        g = sigma_fn(t)
-        return g / (r * jnp.sqrt(1.0 + jnp.cos(0.5 * a) ** 2)), g / jnp.sqrt(1.0 + b**2)
+    f = functools.partial(closed_form_rates, jnp)
 
     def solve(r, s0):
         def step(carry, _):

@@ -33,40 +33,32 @@ import numpy as np
 FLAG = "--xla_cpu_use_fusion_emitters=false"
 
 CHILD = r"""
-import json, sys, time
+import json, os, sys
+sys.path.insert(0, os.environ["BENCH_DIR"])
 import jax
-jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp
 import numpy as np
 import rolljax
+from bench_batch import roll_batched
+from bench_taylor import compile_timed, run_timed, sigma
 from rolljax import examples
 
 def compiled(fn, *args):
-    t0 = time.perf_counter()
-    c = jax.jit(fn).lower(*args).compile()
-    return c, time.perf_counter() - t0
-
-def run(c, args, n):
-    jax.block_until_ready(c(*args))
-    times = []
-    for _ in range(n):
-        t0 = time.perf_counter(); jax.block_until_ready(c(*args)); times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+    c, wall, _ = compile_timed(fn, *args)
+    return c, wall
 
 out, values = {}, {}
 rng = np.random.default_rng(0)
 b = examples.viviani_paraboloid(1.0, 0.5)
 states_b = jnp.asarray(rng.uniform(-1.0, 1.0, (100_000, 2)))
 c, out["compile omega (B, vmap)"] = compiled(jax.vmap(lambda s: rolljax.angular_velocity(b, s, 1.0)), states_b)
-out["run omega, 1e5 states, ms"] = 1e3 * run(c, (states_b,), 20)
+out["run omega, 1e5 states, ms"] = 1e3 * run_timed(c, (states_b,), 20)
 values["omega"] = np.asarray(c(states_b))[:1000].tolist()
 
-sigma = lambda t: 1.0 + 0.3 * jnp.sin(t)
 radii, v0 = jnp.asarray(rng.uniform(0.8, 1.5, 1000)), jnp.asarray(rng.uniform(0.0, 1.0, 1000))
 starts = jnp.asarray(rng.uniform(-1.0, 1.0, (1000, 2)))
-roll = jax.vmap(lambda r, v, s: rolljax.roll(examples.viviani_paraboloid(r, v), s, sigma, 3.0, 1000).state)
-c, out["compile roll (B, vmap)"] = compiled(roll, radii, v0, starts)
-out["run roll, 1,000 contacts x 1,000 steps, ms"] = 1e3 * run(c, (radii, v0, starts), 10)
+c, out["compile roll (B, vmap)"] = compiled(roll_batched(3.0, 1000), radii, v0, starts)
+out["run roll, 1,000 contacts x 1,000 steps, ms"] = 1e3 * run_timed(c, (radii, v0, starts), 10)
 values["roll"] = np.asarray(c(radii, v0, starts))[::100].tolist()
 
 torus = examples.sphere_on_torus()
@@ -75,17 +67,17 @@ for order in (1, 10, 20):
     c, out[f"compile order {order} (one state)"] = compiled(
         lambda s: rolljax.motion_derivatives(torus, s, sigma, order), states[0])
     if order == 10:
-        out["run order 10, one state, us"] = 1e6 * run(c, (states[0],), 200)
+        out["run order 10, one state, us"] = 1e6 * run_timed(c, (states[0],), 200)
         values["order 10"] = np.asarray(c(states[0]).omega).tolist()
 cb, out["compile order 10 (vmap)"] = compiled(
     jax.vmap(lambda s: rolljax.motion_derivatives(torus, s, sigma, 10)), states)
-out["run order 10, 10,000 states, ms"] = 1e3 * run(cb, (states,), 10)
+out["run order 10, 10,000 states, ms"] = 1e3 * run_timed(cb, (states,), 10)
 print(json.dumps({"times": out, "values": values}))
 """
 
 
 def child(flags: str) -> dict:
-    env = dict(os.environ, XLA_FLAGS=flags, JAX_PLATFORMS="cpu")
+    env = dict(os.environ, XLA_FLAGS=flags, JAX_PLATFORMS="cpu", BENCH_DIR=os.path.dirname(os.path.abspath(__file__)))
     res = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True, env=env, check=True)
     return json.loads(res.stdout.strip().splitlines()[-1])
 

@@ -34,7 +34,9 @@ batch with ``jax.vmap``.
   ``jax.lax.fori_loop`` over ``k`` that computes coefficient ``k`` of every
   intermediate value of the state ODE and of the pose together; compile time
   does not depend on ``order`` (about 3 s for ``examples.sphere_on_torus()`` on
-  2 cores, at any order; see ``benchmarks/README.md``); run time grows about
+  2 cores, at any order; 5 to 9 s on a slower 2-core machine, about half that with
+  XLA's classic CPU emitters, see the README's "Compile time on CPU" and
+  ``benchmarks/README.md``); run time grows about
   linearly with ``order`` for one state, faster for a large batch, where the
   convolutions (quadratic in ``order``) weigh more.  Under ``jax.vmap`` the loop
   runs on chunks of states whose coefficient history fits in cache (about 4 MB;
