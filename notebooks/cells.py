@@ -474,8 +474,9 @@ NB05 = [
 # 05 · Contact-path design with optax
 
 A loss is a pure JAX function of a parameter pytree; `jax.grad` goes through the Darboux invariants,
-the arc-length pairing and the rolling motion, and `rolljax.fit` minimises it with optax (L-BFGS with
-a backtracking line search by default).
+the arc-length pairing and the rolling motion, and `rolljax.fit` minimises it (by default L-BFGS with
+a backtracking line search, optax's algorithm in a loop that compiles the loss once; any optax
+optimizer can be passed instead).
 
 ## 1. Recover the shape from omega
 

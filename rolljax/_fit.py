@@ -1,10 +1,12 @@
-r"""Minimise a loss over a parameter pytree with optax, in jitted chunks of steps.
+r"""Minimise a loss over a parameter pytree, in jitted chunks of steps.
 
-``fit(loss, params)`` runs optax's L-BFGS with a backtracking (Armijo) line search
-(the default, :func:`default_optimizer`, which converges to float64 precision on
-the smooth least-squares problems of contact-path design) or any other optax
-optimizer.  The steps run inside
-``jax.lax.scan`` in chunks of ``chunk`` steps; between chunks, Python checks the
+``fit(loss, params)`` runs L-BFGS with a backtracking (Armijo) line search: by
+default rolljax's own loop (``rolljax/_lbfgs.py``: optax's algorithm, see
+:func:`default_optimizer`, with the loss traced and compiled once instead of twice,
+and two safeguards), which converges to float64 precision on the smooth
+least-squares problems of contact-path design; or any optax optimizer passed as
+``optimizer``, whose steps run inside ``jax.lax.scan``.  Either way the steps run
+in chunks of ``chunk``; between chunks, Python checks the
 loss and gradient for non-finite values (and raises rather than return NaN
 parameters), stops on convergence, and calls the optional progress ``callback``.
 
@@ -21,6 +23,17 @@ import numpy as np
 import optax
 
 from . import _checks
+from ._lbfgs import (
+    DECREASE,
+    INCREASE,
+    MAX_BACKTRACKING,
+    MAX_RATE,
+    MEMORY,
+    SLOPE_RTOL,
+    lbfgs_chunks,
+    tree_finite,
+    tree_norm,
+)
 
 Array = jax.Array
 PyTree = Any
@@ -44,17 +57,16 @@ class FitResult(NamedTuple):
     grad_norm: float
 
 
-def _tree_finite(tree: PyTree) -> Array:
-    leaves = jax.tree.leaves(tree)
-    return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in leaves])) if leaves else jnp.array(True)
-
-
-def _tree_norm(tree: PyTree) -> Array:
-    return jnp.sqrt(sum(jnp.sum(jnp.square(x)) for x in jax.tree.leaves(tree)))
-
-
 def default_optimizer() -> optax.GradientTransformationExtraArgs:
-    """L-BFGS with a backtracking line search (up to 30 halvings), ``fit``'s default.
+    """optax's L-BFGS with a backtracking line search (rate x 0.8, up to 30 times): ``fit``'s algorithm.
+
+    ``fit(loss, params)`` without an optimizer runs this algorithm in its own loop
+    (``rolljax/_lbfgs.py``): the same iterates to rounding, but the loss is traced and
+    compiled once instead of twice (the torus design fit: 15 s against 25 s to compile),
+    and two safeguards (negative-curvature pairs are skipped; a failed search restarts
+    from steepest descent) where optax's pair goes on and can stall (on the Rosenbrock
+    function from (-1.2, 1), at a loss of 3.75).  Passing this optimizer runs optax's
+    implementation.
 
     Why not optax's default zoom line search: it traces the loss's value and gradient
     at more call sites, and compiling them dominates when the loss integrates a motion.
@@ -62,7 +74,13 @@ def default_optimizer() -> optax.GradientTransformationExtraArgs:
     with backtracking (13 and 14 steps, both to 1e-12), and the torus design example
     33 s against 11 s.
     """
-    return optax.lbfgs(linesearch=optax.scale_by_backtracking_linesearch(max_backtracking_steps=30, store_grad=True))
+    return optax.lbfgs(
+        memory_size=MEMORY,
+        linesearch=optax.scale_by_backtracking_linesearch(
+            max_backtracking_steps=MAX_BACKTRACKING, slope_rtol=SLOPE_RTOL, decrease_factor=DECREASE,
+            increase_factor=INCREASE, max_learning_rate=MAX_RATE, store_grad=True,
+        ),
+    )
 
 
 def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.GradientTransformation | None = None,
@@ -74,8 +92,9 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
         loss: ``loss(params) -> ()``, a pure JAX function of the parameter pytree
             (it is jitted and differentiated with ``jax.value_and_grad``).
         params: the starting parameters, a pytree of float arrays.
-        optimizer: an optax optimizer; default :func:`default_optimizer` (L-BFGS
-            with a backtracking line search).  Optimizers that use the loss value (line searches)
+        optimizer: an optax optimizer; default ``None``: L-BFGS with a backtracking
+            line search, the algorithm of :func:`default_optimizer` in rolljax's own loop
+            (one compilation of the loss).  Optimizers that use the loss value (line searches)
             get ``value``, ``grad`` and ``value_fn`` passed to ``update``.
         steps: the maximum number of optimizer steps.
         tol: stop when the gradient's global l2 norm is at most ``tol``.
@@ -106,41 +125,78 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
         if not jnp.issubdtype(jnp.asarray(leaf).dtype, jnp.floating):
             raise TypeError(f"`params` must be floating-point arrays, got dtype {jnp.asarray(leaf).dtype}.")
     params = jax.tree.map(jnp.asarray, params)
-    if not bool(_tree_finite(params)):
+    if not bool(tree_finite(params)):
         raise ValueError("`params` contain non-finite values (NaN or inf); start from finite parameters.")
     out = jax.eval_shape(loss, params)
     if not hasattr(out, "shape") or out.shape != ():
         raise ValueError(f"`loss` must return a scalar, got {getattr(out, 'shape', type(out).__name__)}.")
     _checks.static_int(steps, "steps")
     _checks.static_int(chunk, "chunk")
-    optimizer = default_optimizer() if optimizer is None else optimizer
+    v_dtype = jnp.result_type(out.dtype, float)  # the dtypes of the recorded loss and gradient norm
+    g_dtype = jax.eval_shape(tree_norm, params).dtype
+    if optimizer is None:
+        run_chunk, carry = lbfgs_chunks(loss, params, tol, chunk, v_dtype, g_dtype)
+    else:
+        run_chunk, carry = _optax_chunks(loss, params, optimizer, tol, chunk, v_dtype, g_dtype)
+
+    losses: list[float] = []
+    taken = 0
+    final = gnorm = None
+    while final is None:
+        # with nothing left to do (remaining = 0) the chunk only evaluates the loss and
+        # gradient at the current parameters: the same compiled function, no extra compile
+        carry, (vs, gs, finite, stopped) = run_chunk(carry, steps - taken)
+        params = carry[0]
+        vs, gs, finite, stopped = (np.asarray(x) for x in (vs, gs, finite, stopped))
+        active = int(np.argmax(stopped)) if stopped.any() else chunk  # updates applied in this chunk
+        if not finite[: active + 1].all():
+            k = int(np.argmax(~finite))
+            raise FloatingPointError(
+                f"fit stopped at step {taken + k}: the loss or its gradient is not finite "
+                f"(loss = {float(vs[k])!r}); the parameters before that step were finite."
+            )
+        losses.extend(float(v) for v in vs[:active])
+        taken += active
+        if stopped.any():
+            final, gnorm = float(vs[active]), float(gs[active])
+        if callback is not None:
+            callback(taken, float(vs[min(active, chunk - 1)]), params)
+    history = jnp.asarray(np.array(losses + [final]))
+    return FitResult(params, history, taken, bool(gnorm <= tol), gnorm)
+
+
+def _cast_like(tree: PyTree, like: PyTree) -> PyTree:
+    """``tree`` with the dtypes of ``like`` (loop carries must keep their types)."""
+    return jax.tree.map(lambda x, y: jnp.asarray(x, dtype=jnp.asarray(y).dtype), tree, like)
+
+
+def _optax_chunks(loss, params, optimizer, tol, chunk, v_dtype, g_dtype):
+    """A user's optax optimizer: one ``optimizer.update`` per step, in a ``scan`` of ``chunk`` steps.
+
+    Returns ``(run_chunk, carry)``: ``run_chunk(carry, remaining) -> (carry, records)`` with
+    ``carry = (params, optimizer state)`` and records ``(losses, gradient norms, finite, stopped)``
+    of length ``chunk``, for the steps before which they were taken.
+    """
     value_and_grad = optax.value_and_grad_from_state(loss)
-    uses_state = True
 
-    def init_state(p: PyTree) -> PyTree:
-        # optax.lbfgs().init returns weakly typed scalars that its update returns strongly
-        # typed; without this the jitted chunk compiled twice (5-11 s more per fit measured
-        # on the design examples).
-        return jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.asarray(x).dtype), optimizer.init(p))
-
-    state = init_state(params)
+    # optax.lbfgs().init returns weakly typed scalars that its update returns strongly
+    # typed; without the cast the jitted chunk compiled twice (5-11 s more per fit measured
+    # on the design examples).
+    state = jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.asarray(x).dtype), optimizer.init(params))
     try:  # an optimizer with a line search keeps the last value and gradient in its state
         uses_state = optax.tree.get(state, "value") is not None and optax.tree.get(state, "grad") is not None
     except KeyError:  # found more than once: do not guess which
         uses_state = False
     if not uses_state:
         value_and_grad = jax.value_and_grad(loss)
-    # the dtypes the loss and the gradient norm have (the idle branch below must match them)
-    v_dtype = jnp.result_type(out.dtype, float)
-    g_dtype = jax.eval_shape(_tree_norm, params).dtype
 
     def one_step(carry, index):
         p, s, done, remaining = carry
 
         def step(_):
             v, g = value_and_grad(p, state=s) if uses_state else value_and_grad(p)
-            gnorm = _tree_norm(g)
-            finite = jnp.isfinite(v) & _tree_finite(g)
+            gnorm = tree_norm(g)
+            finite = jnp.isfinite(v) & tree_finite(g)
             stop = ~finite | (gnorm <= tol) | (index >= remaining)
 
             def update(_):
@@ -158,31 +214,9 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
         return jax.lax.cond(done, idle, step, None)
 
     @jax.jit
-    def run_chunk(p, s, remaining):
-        carry = (p, s, jnp.array(False), remaining)
-        (p, s, _, _), out = jax.lax.scan(one_step, carry, jnp.arange(chunk))
-        return p, s, out
+    def run_chunk(carry, remaining):
+        p, s = carry
+        (p, s, _, _), records = jax.lax.scan(one_step, (p, s, jnp.array(False), remaining), jnp.arange(chunk))
+        return (p, s), records
 
-    losses: list[float] = []
-    taken = 0
-    final = gnorm = None
-    while final is None:
-        # with nothing left to do (remaining = 0) the chunk only evaluates the loss and
-        # gradient at the current parameters: the same compiled function, no extra compile
-        params, state, (vs, gs, finite, stopped) = run_chunk(params, state, steps - taken)
-        vs, gs, finite, stopped = (np.asarray(x) for x in (vs, gs, finite, stopped))
-        active = int(np.argmax(stopped)) if stopped.any() else chunk  # updates applied in this chunk
-        if not finite[: active + 1].all():
-            k = int(np.argmax(~finite))
-            raise FloatingPointError(
-                f"fit stopped at step {taken + k}: the loss or its gradient is not finite "
-                f"(loss = {float(vs[k])!r}); the parameters before that step were finite."
-            )
-        losses.extend(float(v) for v in vs[:active])
-        taken += active
-        if stopped.any():
-            final, gnorm = float(vs[active]), float(gs[active])
-        if callback is not None:
-            callback(taken, float(vs[min(active, chunk - 1)]), params)
-    history = jnp.asarray(np.array(losses + [final]))
-    return FitResult(params, history, taken, bool(gnorm <= tol), gnorm)
+    return run_chunk, (params, state)

@@ -184,3 +184,54 @@ def test_fit_errors_and_other_optimizers():
     np.testing.assert_allclose(res.params["x"], 2.0, atol=1e-8)
     capped = rolljax.fit(lambda p: jnp.sum((p - 2.0) ** 2), jnp.zeros(2), optimizer=optax.sgd(1e-3), steps=15, chunk=4)
     assert capped.steps == 15 and not capped.converged and capped.losses.shape == (16,)
+
+
+# ---- fit's default algorithm (rolljax/_lbfgs.py) against optax's implementation of it ----------
+
+
+def _convex(p):
+    """A smooth, strictly convex loss of a pytree (every L-BFGS pair has positive curvature);
+    the loss at the minimum is about 5.6, so a gradient below ~1e-8 is not reachable in float64."""
+    a = jnp.asarray(np.random.default_rng(0).standard_normal((6, 4)))
+    return jnp.sum(jnp.exp(0.3 * a @ p["w"])) + 0.5 * jnp.sum((p["w"] - 1.0) ** 2) + jnp.sum(p["b"] ** 4 + p["b"] ** 2)
+
+
+def test_default_fit_takes_optax_iterates_and_traces_the_loss_once():
+    """The default path (one call site of the loss) and optax.lbfgs with its backtracking line search,
+    `default_optimizer()`, run the same algorithm: the same steps and losses, to rounding, and in chunks
+    of 3 steps the same result as in one chunk."""
+    from rolljax._fit import default_optimizer
+
+    p0 = {"w": jnp.zeros(4), "b": jnp.array([1.0, -2.0])}
+    traces = []
+
+    def counted(p):
+        traces.append(1)
+        return _convex(p)
+
+    ours = rolljax.fit(counted, p0, tol=1e-7, chunk=3)
+    assert len(traces) == 2, len(traces)  # its shape (eval_shape), then once inside the jitted chunk
+    theirs = rolljax.fit(_convex, p0, tol=1e-7, chunk=3, optimizer=default_optimizer())
+    assert ours.converged and theirs.converged and ours.steps == theirs.steps > 6, (ours.steps, theirs.steps)
+    np.testing.assert_allclose(ours.losses, theirs.losses, rtol=1e-12)
+    for a, b in zip(jax.tree.leaves(ours.params), jax.tree.leaves(theirs.params)):
+        np.testing.assert_allclose(a, b, atol=1e-9)
+    one_chunk = rolljax.fit(_convex, p0, tol=1e-7, chunk=50)
+    np.testing.assert_allclose(one_chunk.losses, ours.losses, rtol=1e-14)
+
+
+def test_default_fit_safeguards_on_rosenbrock():
+    """From (-1.2, 1), optax's L-BFGS with an Armijo-only search keeps a negative-curvature pair and
+    stalls at a loss of 3.75 (measured with optax 0.2.9: 200 steps); the default path skips such pairs and restarts
+    on a failed search, and reaches the minimum (1, 1)."""
+    def rosenbrock(p):
+        return 100.0 * (p[1] - p[0] ** 2) ** 2 + (1.0 - p[0]) ** 2
+
+    seen = []
+    res = rolljax.fit(rosenbrock, jnp.array([-1.2, 1.0]), tol=1e-10, chunk=1, callback=lambda k, v, p: seen.append(k))
+    assert res.converged and res.grad_norm <= 1e-10 and res.steps < 100, (res.steps, res.grad_norm)
+    np.testing.assert_allclose(res.params, [1.0, 1.0], atol=1e-9)
+    assert seen == list(range(1, res.steps + 1)) + [res.steps]  # one callback per chunk of one step, then the last
+    assert np.all(np.diff(np.asarray(res.losses)) <= 0.0)  # every accepted step decreases the loss
+    with pytest.raises(FloatingPointError, match=r"fit stopped at step 0: the loss or its gradient is not finite"):
+        rolljax.fit(lambda p: jnp.sum(jnp.sqrt(p - 5.0)), jnp.array([1.0, 2.0]))

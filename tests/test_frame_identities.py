@@ -40,19 +40,32 @@ def _everything(name):
     def run(control, Q, b):
         surface = make()
         path = paths.bezier(control)
-        frames = jax.vmap(lambda c: jax.vmap(lambda t: rolljax._frame.frame_and_invariants(c, t)))
         one = lambda c, ts: jax.vmap(lambda t: rolljax._frame.frame_and_invariants(c, t))(ts)  # noqa: E731
         curve = rolljax.curve_on_surface(surface, path)
-        out = {"base": one(curve, TS), "base_phi": one(curve, jax.vmap(_phi)(TS))}
+
+        # The base curve and its variants are one family, the path through t -> g(t) = a0 + a1 t + a3 t^3
+        # on the surface moved by x -> Q x + b, evaluated at times ts: one traced program for all five
+        # (compile time), each variant its own data.
+        def variant(q, shift, coef, ts):
+            moved = lambda uv: q @ surface(uv) + shift  # noqa: E731
+            return one(rolljax.curve_on_surface(moved, lambda t: path(coef[0] + coef[1] * t + coef[2] * t**3)), ts)
+
+        eye, zero, same = jnp.eye(3), jnp.zeros(3), jnp.array([0.0, 1.0, 0.0])
+        table = {  # name: (Q, b, (a0, a1, a3), ts)
+            "base": (eye, zero, same, TS),
+            "base_phi": (eye, zero, same, jax.vmap(_phi)(TS)),
+            "reparam": (eye, zero, jnp.array([0.1, A, B]), TS),  # path(phi(t)) at TS
+            "reverse": (eye, zero, jnp.array([1.0, -1.0, 0.0]), 1.0 - TS),  # path(1 - t) at 1 - TS
+            "moved": (Q, b, same, TS),
+        }
+        stacked = [jnp.stack(column) for column in zip(*table.values())]
+        family = jax.vmap(variant)(*stacked)
+        out = {key: jax.tree.map(lambda x, i=i: x[i], family) for i, key in enumerate(table)}
         out["dframe"] = jax.vmap(jax.jacfwd(lambda t: rolljax._frame.frame_and_invariants(curve, t)[0]))(TS)
         out["d1"] = jax.vmap(jax.jacfwd(curve.point))(TS)
         out["d2"] = jax.vmap(jax.jacfwd(jax.jacfwd(curve.point)))(TS)
         out["curv"] = jax.vmap(lambda t: rolljax.surface_curvatures(surface, path(t)))(TS)
         out["flip"] = one(rolljax.curve_on_surface(surface, path, orientation=-1), TS)
-        out["reparam"] = one(rolljax.curve_on_surface(surface, lambda t: path(_phi(t))), TS)
-        out["reverse"] = one(rolljax.curve_on_surface(surface, lambda t: path(1.0 - t)), 1.0 - TS)
-        out["moved"] = one(rolljax.curve_on_surface(lambda uv: Q @ surface(uv) + b, path), TS)
-        del frames
         return out
 
     return run

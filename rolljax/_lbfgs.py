@@ -1,0 +1,219 @@
+r"""``fit``'s default optimizer: L-BFGS with a backtracking line search, one call site of the loss.
+
+Why not drive optax's ``lbfgs`` (with ``scale_by_backtracking_linesearch(store_grad=True)``)
+through ``optax.value_and_grad_from_state``, as ``fit`` does for a user's optimizer: that step
+evaluates the loss at two places of the traced program, at the start (a ``cond`` branch) and
+inside the line search, so XLA compiles the loss and its gradient twice.  Measured on the torus
+design example (a loss that integrates a rolling motion): the fit compiled in 22.8 s, the loss's
+``value_and_grad`` alone in 10.5 s.  Here one ``lax.while_loop`` makes one evaluation of
+``jax.value_and_grad(loss)`` per iteration, at the start point and then at the trial points of
+each line search, and the loss is compiled once.
+
+The algorithm (Nocedal and Wright, *Numerical Optimization*, Alg. 7.4 and 3.1), on the
+parameters flattened to one vector ``x``:
+
+* direction ``d = -H g``, ``H`` the L-BFGS inverse-Hessian approximation from the last 10 pairs
+  ``(s, y) = (x_{k+1} - x_k, g_{k+1} - g_k)`` by the two-loop recursion, with initial scaling
+  ``gamma = s.y / y.y`` of the newest pair (``min(1, 1/|g|)`` with no pair yet);
+* backtracking: the first trial rate is ``min(1.5 * last accepted rate, 1)``; a trial is accepted
+  when ``loss(x + rate d) <= loss(x) + 1e-4 rate d.g`` (never on a NaN), else the rate is
+  multiplied by 0.8, at most 30 times.
+
+These are optax's ``lbfgs`` (memory 10, ``scale_init_precond``) and
+``scale_by_backtracking_linesearch`` rules (``tests/test_design.py`` checks that both give the
+same iterates, to rounding, where the safeguards below do not act).  Safeguards, where optax's
+pair goes on (and, on the Rosenbrock function from (-1.2, 1), stalls at a loss of 3.7):
+
+* a pair with ``s.y <= 1e-10 |s| |y|`` is not stored (optax stores it: with ``s.y < 0`` its
+  ``H`` is indefinite, and the Armijo test alone does not exclude such pairs);
+* if ``d`` is not a descent direction, or the 31st trial fails, the memory is cleared and the
+  search restarts from ``x`` along the scaled steepest descent; if a search from a cleared
+  memory fails too, the fit stops, not converged.  If the failed trial's loss is not finite it
+  is recorded, and ``fit`` raises ``FloatingPointError``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+from jax.flatten_util import ravel_pytree
+
+Array = jax.Array
+PyTree = Any
+
+MEMORY = 10  # L-BFGS pairs kept
+MAX_BACKTRACKING = 30  # rate reductions per line search
+SLOPE_RTOL, DECREASE, INCREASE, MAX_RATE = 1e-4, 0.8, 1.5, 1.0  # optax's backtracking defaults
+_CURVATURE = 1e-10  # a pair is kept when s.y > _CURVATURE |s| |y|
+
+
+def tree_finite(tree: PyTree) -> Array:
+    """Whether every element of every leaf is finite (a scalar bool)."""
+    leaves = jax.tree.leaves(tree)
+    return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in leaves])) if leaves else jnp.array(True)
+
+
+def tree_norm(tree: PyTree) -> Array:
+    """The global l2 norm of a pytree."""
+    return jnp.sqrt(sum(jnp.sum(jnp.square(x)) for x in jax.tree.leaves(tree)))
+
+
+class _Memory(NamedTuple):
+    """The L-BFGS pairs, a ring buffer: row ``(head - 1) % MEMORY`` is the newest."""
+
+    s: Array  # (MEMORY, n)
+    y: Array  # (MEMORY, n)
+    rho: Array  # (MEMORY,), 1 / s.y; 0 for an empty row
+    head: Array
+    gamma: Array  # s.y / y.y of the newest pair, 0 with none
+
+
+def _empty(n: int, dtype: Any) -> _Memory:
+    zeros = jnp.zeros((MEMORY, n), dtype)
+    return _Memory(zeros, zeros, jnp.zeros(MEMORY, dtype), jnp.array(0), jnp.zeros((), dtype))
+
+
+def _remember(m: _Memory, s: Array, y: Array) -> _Memory:
+    """``m`` with the pair ``(s, y)`` added, if its curvature ``s.y`` is positive enough."""
+    sy = s @ y
+    keep = sy > _CURVATURE * jnp.linalg.norm(s) * jnp.linalg.norm(y)
+    safe = jnp.where(keep, sy, 1.0)
+    added = _Memory(m.s.at[m.head].set(s), m.y.at[m.head].set(y), m.rho.at[m.head].set(1.0 / safe),
+                    (m.head + 1) % MEMORY, sy / jnp.where(keep, y @ y, 1.0))
+    return jax.tree.map(lambda a, b: jnp.where(keep, a, b), added, m)
+
+
+def _direction(m: _Memory, g: Array) -> Array:
+    """``-H g`` by the two-loop recursion (Nocedal and Wright, Alg. 7.4); empty rows do nothing."""
+    newest_first = (m.head - 1 - jnp.arange(MEMORY)) % MEMORY
+
+    def first(q, i):
+        alpha = m.rho[i] * (m.s[i] @ q)
+        return q - alpha * m.y[i], alpha
+
+    q, alphas = jax.lax.scan(first, g, newest_first)
+    scale = jnp.where(m.gamma > 0.0, m.gamma, jnp.minimum(1.0, 1.0 / jnp.linalg.norm(g)))
+
+    def second(r, i_alpha):
+        i, alpha = i_alpha
+        beta = m.rho[i] * (m.y[i] @ r)
+        return r + (alpha - beta) * m.s[i], None
+
+    r, _ = jax.lax.scan(second, scale * q, (newest_first, alphas), reverse=True)
+    return -r
+
+
+class _Search(NamedTuple):
+    """The loop's carry; one iteration per evaluation of the loss.  Vectors are flat, ``(n,)``."""
+
+    x: Array  # the current iterate
+    value: Array  # loss(x), once known
+    grad: Array  # its gradient
+    memory: _Memory
+    direction: Array  # the search direction at x
+    slope: Array  # direction . grad, negative
+    restarted: Array  # the search runs from a cleared memory
+    rate: Array  # the trial rate along the direction
+    last_rate: Array  # the rate accepted last
+    trial: Array  # rate reductions made in this search
+    arriving: Array  # the next evaluation is at x itself (the start of the fit), not along d
+    steps: Array  # steps made in this chunk
+    remaining: Array  # steps the fit may still make
+    done: Array
+    records: tuple[Array, Array, Array, Array]  # (losses, gradient norms, finite, stopped), (chunk,) each
+
+
+def lbfgs_chunks(loss: Callable[[PyTree], Array], params: PyTree, tol: float, chunk: int, v_dtype: Any,
+                 g_dtype: Any) -> tuple[Callable, tuple]:
+    """The default algorithm for :func:`rolljax.fit`, as ``(run_chunk, carry)``.
+
+    ``run_chunk(carry, remaining) -> (carry, records)`` runs up to ``chunk`` steps, jitted;
+    ``carry[0]`` is the parameter pytree; the records ``(losses, gradient norms, finite,
+    stopped)``, ``(chunk,)`` each, are taken before each step (NaN, True, True after a stop).
+    A step stops the fit when the loss or gradient is not finite, the gradient norm is at most
+    ``tol``, ``remaining`` steps are made, or a restarted line search fails.
+    """
+    x0, unravel = ravel_pytree(params)
+    n, dtype = x0.shape[0], x0.dtype
+    zero_v, one_v = jnp.zeros((), v_dtype), jnp.ones((), v_dtype)
+
+    def value_and_grad(x: Array) -> tuple[Array, Array]:
+        v, g = jax.value_and_grad(loss)(unravel(x))
+        return jnp.asarray(v, v_dtype), ravel_pytree(g)[0].astype(dtype)
+
+    def direction(memory: _Memory, g: Array, clear: Array) -> tuple[Array, Array, _Memory, Array]:
+        """``(d, slope, memory, restarted)`` at a gradient ``g``; the memory is cleared if ``clear``
+        or if its direction is not one of descent."""
+        memory = jax.tree.map(lambda e, m: jnp.where(clear, e, m), _empty(n, dtype), memory)
+        d = _direction(memory, g)
+        again = ~clear & ~(d @ g < 0.0)  # not a descent direction (or NaN): clear and restart
+        memory = jax.tree.map(lambda e, m: jnp.where(again, e, m), _empty(n, dtype), memory)
+        d = jnp.where(again, _direction(memory, g), d)
+        return d, jnp.asarray(d @ g, v_dtype), memory, clear | again
+
+    def body(c: _Search) -> _Search:
+        x = jnp.where(c.arriving, c.x, c.x + c.rate.astype(dtype) * c.direction)
+        return advance(c, x, *value_and_grad(x))
+
+    def advance(c: _Search, x: Array, vx: Array, gx: Array) -> _Search:
+        """The state after the evaluation ``(vx, gx)`` at ``x``: an arrival (at the start, after an
+        accepted trial, or back at ``c.x`` after a failed search) or a reduced rate."""
+        decrease = ~c.arriving & (vx - c.value - c.rate * SLOPE_RTOL * c.slope <= 0.0)  # False on NaN
+        failed = ~c.arriving & ~decrease & (c.trial >= MAX_BACKTRACKING)
+        arrive = c.arriving | decrease | failed  # at a new iterate, or back at x after a failed search
+        bad = failed & ~jnp.isfinite(vx)  # recorded as not finite: fit raises
+        stay = failed & ~bad  # back at x, with its value and gradient
+        x_new = jnp.where(decrease, x, c.x)
+        v_new = jnp.where(stay, c.value, vx)
+        g_new = jnp.where(stay, c.grad, gx)
+        steps = c.steps + jnp.where(arrive & ~c.arriving, 1, 0)
+        # on arrival the loss before step `steps` is recorded, and the fit stops or searches again
+        gnorm = jnp.linalg.norm(g_new).astype(g_dtype)
+        finite = jnp.isfinite(v_new) & jnp.all(jnp.isfinite(g_new))
+        stop = ~finite | (gnorm <= tol) | (steps >= c.remaining) | (stay & c.restarted)
+        full = steps >= chunk
+        slot = jnp.minimum(steps, chunk - 1)
+        records = tuple(r.at[slot].set(jnp.where(arrive & ~full, new, r[slot]))
+                        for r, new in zip(c.records, (v_new, gnorm, finite, stop)))
+        done = arrive & (stop | full)
+        last_rate = jnp.where(decrease, c.rate, jnp.where(stay, one_v, c.last_rate))
+        # a step made: its pair goes into the memory now (also when the chunk ends here)
+        memory = jax.lax.cond(decrease, lambda m: _remember(m, x - c.x, gx - c.grad), lambda m: m, c.memory)
+
+        def search(_):
+            d, slope, new_memory, restarted = direction(memory, g_new, stay)
+            return d, slope, new_memory, restarted, jnp.minimum(INCREASE * last_rate, MAX_RATE).astype(v_dtype)
+
+        def backtrack(_):
+            return c.direction, c.slope, memory, c.restarted, (DECREASE * c.rate).astype(v_dtype)
+
+        d, slope, memory, restarted, rate = jax.lax.cond(arrive & ~done, search, backtrack, None)
+        return _Search(
+            x=x_new, value=jnp.where(arrive, v_new, c.value), grad=jnp.where(arrive, g_new, c.grad),
+            memory=memory, direction=d, slope=slope, restarted=restarted, rate=rate, last_rate=last_rate,
+            trial=jnp.where(arrive, 0, c.trial + 1), arriving=jnp.array(False),
+            steps=steps, remaining=c.remaining, done=done, records=records,
+        )
+
+    @jax.jit
+    def run_chunk(carry: tuple, remaining: Array) -> tuple[tuple, tuple]:
+        params, x, v, g, memory, last_rate, started = carry
+        records = (jnp.full((chunk,), jnp.nan, v_dtype), jnp.full((chunk,), jnp.nan, g_dtype),
+                   jnp.ones((chunk,), bool), jnp.ones((chunk,), bool))
+        start = _Search(
+            x=x, value=v, grad=g, memory=memory, direction=jnp.zeros_like(x), slope=zero_v,
+            restarted=jnp.array(False), rate=zero_v, last_rate=last_rate, trial=jnp.array(0),
+            arriving=jnp.array(True), steps=jnp.array(0), remaining=jnp.asarray(remaining),
+            done=jnp.array(False), records=records,
+        )
+        # a chunk after the first arrives at x with its value and gradient known: no evaluation (the
+        # loss is evaluated at one place only, in `body`)
+        start = jax.lax.cond(started, lambda c: advance(c, c.x, c.value, c.grad), lambda c: c, start)
+        end = jax.lax.while_loop(lambda c: ~c.done, body, start)
+        carry = (unravel(end.x), end.x, end.value, end.grad, end.memory, end.last_rate, jnp.array(True))
+        return carry, end.records
+
+    carry = (params, x0, zero_v, jnp.zeros_like(x0), _empty(n, dtype), one_v, jnp.array(False))
+    return run_chunk, carry
