@@ -86,7 +86,7 @@ def default_optimizer() -> optax.GradientTransformationExtraArgs:
 def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.GradientTransformation | None = None,
         steps: int = 200, tol: float = 1e-10, callback: Callable[[int, float, PyTree], None] | None = None,
         chunk: int = 10) -> FitResult:
-    r"""Minimise ``loss(params)`` with optax.
+    r"""Minimise ``loss(params)``: L-BFGS with a backtracking line search, or an optax optimizer.
 
     Args:
         loss: ``loss(params) -> ()``, a pure JAX function of the parameter pytree
@@ -99,7 +99,9 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
         steps: the maximum number of optimizer steps.
         tol: stop when the gradient's global l2 norm is at most ``tol``.
         callback: optional ``callback(step, loss, params)``, called after every
-            ``chunk`` steps (for a progress bar or logging).
+            ``chunk`` steps (for a progress bar or logging) with the steps taken so far,
+            the last loss recorded (before the chunk's last step; once the fit stops,
+            the final loss) and the current parameters.
         chunk: steps per jitted chunk (static).
 
     Returns:
@@ -124,7 +126,9 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
     for leaf in leaves:
         if not jnp.issubdtype(jnp.asarray(leaf).dtype, jnp.floating):
             raise TypeError(f"`params` must be floating-point arrays, got dtype {jnp.asarray(leaf).dtype}.")
-    params = jax.tree.map(jnp.asarray, params)
+    # strongly typed leaves (a Python float is weakly typed, and the chunk's output is not: the
+    # jitted chunk would compile twice)
+    params = jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.asarray(x).dtype), params)
     if not bool(tree_finite(params)):
         raise ValueError("`params` contain non-finite values (NaN or inf); start from finite parameters.")
     out = jax.eval_shape(loss, params)

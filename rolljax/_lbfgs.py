@@ -15,21 +15,25 @@ parameters flattened to one vector ``x``:
 * direction ``d = -H g``, ``H`` the L-BFGS inverse-Hessian approximation from the last 10 pairs
   ``(s, y) = (x_{k+1} - x_k, g_{k+1} - g_k)`` by the two-loop recursion, with initial scaling
   ``gamma = s.y / y.y`` of the newest pair (``min(1, 1/|g|)`` with no pair yet);
-* backtracking: the first trial rate is ``min(1.5 * last accepted rate, 1)``; a trial is accepted
-  when ``loss(x + rate d) <= loss(x) + 1e-4 rate d.g`` (never on a NaN), else the rate is
-  multiplied by 0.8, at most 30 times.
+* backtracking: the first trial rate is ``min(1.5 * last accepted rate, 1)`` (1 after a failed
+  search); a trial is accepted when ``loss(x + rate d) <= loss(x) + 1e-4 rate d.g`` (never on a
+  NaN), else the rate is multiplied by 0.8, at most 30 times.
 
 These are optax's ``lbfgs`` (memory 10, ``scale_init_precond``) and
 ``scale_by_backtracking_linesearch`` rules (``tests/test_design.py`` checks that both give the
 same iterates, to rounding, where the safeguards below do not act).  Safeguards, where optax's
-pair goes on (and, on the Rosenbrock function from (-1.2, 1), stalls at a loss of 3.7):
+pair goes on (and, on the Rosenbrock function from (-1.2, 1), stalls at a loss of 3.75):
 
 * a pair with ``s.y <= 1e-10 |s| |y|`` is not stored (optax stores it: with ``s.y < 0`` its
   ``H`` is indefinite, and the Armijo test alone does not exclude such pairs);
 * if ``d`` is not a descent direction, or the 31st trial fails, the memory is cleared and the
-  search restarts from ``x`` along the scaled steepest descent; if a search from a cleared
-  memory fails too, the fit stops, not converged.  If the failed trial's loss is not finite it
-  is recorded, and ``fit`` raises ``FloatingPointError``.
+  search restarts from ``x`` along the scaled steepest descent (``|d| <= 1``), whose line search
+  may reduce the rate 160 times (to 3e-16, where ``x + rate d`` stops changing; a badly scaled
+  loss, such as ``1e8 x^2`` from ``x = 1e-5``, needs more than 30 there); if a search from an
+  empty memory (a restart, or no pair stored yet) fails, the fit stops, not converged.  A failed
+  search is not counted as a step (``x`` is unchanged), so a failure never ends a chunk and
+  the restart happens in the same chunk.  If the failed trial's loss is not finite it is
+  recorded, and ``fit`` raises ``FloatingPointError``.
 """
 
 from __future__ import annotations
@@ -45,6 +49,7 @@ PyTree = Any
 
 MEMORY = 10  # L-BFGS pairs kept
 MAX_BACKTRACKING = 30  # rate reductions per line search
+MAX_RESTART_BACKTRACKING = 160  # ... per search from an empty memory (0.8^160 = 3e-16; |d| <= 1 there)
 SLOPE_RTOL, DECREASE, INCREASE, MAX_RATE = 1e-4, 0.8, 1.5, 1.0  # optax's backtracking defaults
 _CURVATURE = 1e-10  # a pair is kept when s.y > _CURVATURE |s| |y|
 
@@ -114,7 +119,7 @@ class _Search(NamedTuple):
     memory: _Memory
     direction: Array  # the search direction at x
     slope: Array  # direction . grad, negative
-    restarted: Array  # the search runs from a cleared memory
+    restarted: Array  # the search runs from an empty memory (cleared, or no pair stored yet)
     rate: Array  # the trial rate along the direction
     last_rate: Array  # the rate accepted last
     trial: Array  # rate reductions made in this search
@@ -151,7 +156,8 @@ def lbfgs_chunks(loss: Callable[[PyTree], Array], params: PyTree, tol: float, ch
         again = ~clear & ~(d @ g < 0.0)  # not a descent direction (or NaN): clear and restart
         memory = jax.tree.map(lambda e, m: jnp.where(again, e, m), _empty(n, dtype), memory)
         d = jnp.where(again, _direction(memory, g), d)
-        return d, jnp.asarray(d @ g, v_dtype), memory, clear | again
+        empty = ~jnp.any(memory.rho > 0.0)  # a search from no pairs is a restart too
+        return d, jnp.asarray(d @ g, v_dtype), memory, clear | again | empty
 
     def body(c: _Search) -> _Search:
         x = jnp.where(c.arriving, c.x, c.x + c.rate.astype(dtype) * c.direction)
@@ -161,14 +167,15 @@ def lbfgs_chunks(loss: Callable[[PyTree], Array], params: PyTree, tol: float, ch
         """The state after the evaluation ``(vx, gx)`` at ``x``: an arrival (at the start, after an
         accepted trial, or back at ``c.x`` after a failed search) or a reduced rate."""
         decrease = ~c.arriving & (vx - c.value - c.rate * SLOPE_RTOL * c.slope <= 0.0)  # False on NaN
-        failed = ~c.arriving & ~decrease & (c.trial >= MAX_BACKTRACKING)
+        most = jnp.where(c.restarted, MAX_RESTART_BACKTRACKING, MAX_BACKTRACKING)
+        failed = ~c.arriving & ~decrease & (c.trial >= most)
         arrive = c.arriving | decrease | failed  # at a new iterate, or back at x after a failed search
         bad = failed & ~jnp.isfinite(vx)  # recorded as not finite: fit raises
         stay = failed & ~bad  # back at x, with its value and gradient
         x_new = jnp.where(decrease, x, c.x)
         v_new = jnp.where(stay, c.value, vx)
         g_new = jnp.where(stay, c.grad, gx)
-        steps = c.steps + jnp.where(arrive & ~c.arriving, 1, 0)
+        steps = c.steps + jnp.where(decrease, 1, 0)  # a failed search is not a step (x is unchanged)
         # on arrival the loss before step `steps` is recorded, and the fit stops or searches again
         gnorm = jnp.linalg.norm(g_new).astype(g_dtype)
         finite = jnp.isfinite(v_new) & jnp.all(jnp.isfinite(g_new))

@@ -193,7 +193,8 @@ def _convex(p):
     """A smooth, strictly convex loss of a pytree (every L-BFGS pair has positive curvature);
     the loss at the minimum is about 5.6, so a gradient below ~1e-8 is not reachable in float64."""
     a = jnp.asarray(np.random.default_rng(0).standard_normal((6, 4)))
-    return jnp.sum(jnp.exp(0.3 * a @ p["w"])) + 0.5 * jnp.sum((p["w"] - 1.0) ** 2) + jnp.sum(p["b"] ** 4 + p["b"] ** 2)
+    return (jnp.sum(jnp.exp(0.3 * a @ p["w"])) + 0.5 * jnp.sum((p["w"] - 1.0) ** 2) + jnp.sum(p["b"] ** 4 + p["b"] ** 2)
+            + (p["c"] - 0.3) ** 2)
 
 
 def test_default_fit_takes_optax_iterates_and_traces_the_loss_once():
@@ -202,7 +203,7 @@ def test_default_fit_takes_optax_iterates_and_traces_the_loss_once():
     of 3 steps the same result as in one chunk."""
     from rolljax._fit import default_optimizer
 
-    p0 = {"w": jnp.zeros(4), "b": jnp.array([1.0, -2.0])}
+    p0 = {"w": jnp.zeros(4), "b": jnp.array([1.0, -2.0]), "c": 0.5}  # a Python float leaf: weakly typed
     traces = []
 
     def counted(p):
@@ -210,7 +211,7 @@ def test_default_fit_takes_optax_iterates_and_traces_the_loss_once():
         return _convex(p)
 
     ours = rolljax.fit(counted, p0, tol=1e-7, chunk=3)
-    assert len(traces) == 2, len(traces)  # its shape (eval_shape), then once inside the jitted chunk
+    assert len(traces) == 2, len(traces)  # its shape (eval_shape), then once inside the jitted chunk (all chunks)
     theirs = rolljax.fit(_convex, p0, tol=1e-7, chunk=3, optimizer=default_optimizer())
     assert ours.converged and theirs.converged and ours.steps == theirs.steps > 6, (ours.steps, theirs.steps)
     np.testing.assert_allclose(ours.losses, theirs.losses, rtol=1e-12)
@@ -218,6 +219,28 @@ def test_default_fit_takes_optax_iterates_and_traces_the_loss_once():
         np.testing.assert_allclose(a, b, atol=1e-9)
     one_chunk = rolljax.fit(_convex, p0, tol=1e-7, chunk=50)
     np.testing.assert_allclose(one_chunk.losses, ours.losses, rtol=1e-14)
+
+
+def test_default_fit_stops_at_the_float64_floor_in_any_chunking():
+    """A tolerance below what float64 resolves: the default fit stops once a search from an empty
+    memory fails (not converged), after the same steps whatever the chunk size, and spends no more
+    than two failed searches (31 + 161 evaluations) beyond its last step."""
+    p0 = {"w": jnp.zeros(4), "b": jnp.array([1.0, -2.0]), "c": 0.5}
+    runs = {}
+    for chunk in (1, 2, 50):
+        evaluations = []
+        def loss(p, evaluations=evaluations):
+            jax.debug.callback(lambda: evaluations.append(1))  # runs once per evaluation
+            return _convex(p)
+
+        runs[chunk] = rolljax.fit(loss, p0, tol=1e-30, steps=150, chunk=chunk), len(evaluations)
+    (res, count), *others = runs.values()
+    assert not res.converged and 10 < res.steps < 150, res.steps
+    assert count <= res.steps + 1 + 31 + 161, (count, res.steps)
+    for other, other_count in others:
+        assert other.steps == res.steps and other_count == count
+        np.testing.assert_allclose(other.losses, res.losses, rtol=1e-14)
+    assert np.all(np.diff(np.asarray(res.losses)) < 0.0)  # a failed search is not a step: no repeated loss
 
 
 def test_default_fit_safeguards_on_rosenbrock():
