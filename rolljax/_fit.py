@@ -23,17 +23,7 @@ import numpy as np
 import optax
 
 from . import _checks
-from ._lbfgs import (
-    DECREASE,
-    INCREASE,
-    MAX_BACKTRACKING,
-    MAX_RATE,
-    MEMORY,
-    SLOPE_RTOL,
-    lbfgs_chunks,
-    tree_finite,
-    tree_norm,
-)
+from ._lbfgs import DECREASE, INCREASE, MAX_BACKTRACKING, MAX_RATE, MEMORY, SLOPE_RTOL, lbfgs_chunks
 
 Array = jax.Array
 PyTree = Any
@@ -55,6 +45,22 @@ class FitResult(NamedTuple):
     steps: int
     converged: bool
     grad_norm: float
+
+
+def _tree_finite(tree: PyTree) -> Array:
+    leaves = jax.tree.leaves(tree)
+    return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in leaves])) if leaves else jnp.array(True)
+
+
+def _tree_norm(tree: PyTree) -> Array:
+    return jnp.sqrt(sum(jnp.sum(jnp.square(x)) for x in jax.tree.leaves(tree)))
+
+
+def _strongly_typed(tree: PyTree) -> PyTree:
+    """``tree`` with strongly typed array leaves: a Python float, or the scalars of
+    ``optax.lbfgs().init``, are weakly typed, what a jitted chunk returns is not, and the
+    chunk would compile twice (5-11 s more per fit measured on the design examples)."""
+    return jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.asarray(x).dtype), tree)
 
 
 def default_optimizer() -> optax.GradientTransformationExtraArgs:
@@ -126,10 +132,8 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
     for leaf in leaves:
         if not jnp.issubdtype(jnp.asarray(leaf).dtype, jnp.floating):
             raise TypeError(f"`params` must be floating-point arrays, got dtype {jnp.asarray(leaf).dtype}.")
-    # strongly typed leaves (a Python float is weakly typed, and the chunk's output is not: the
-    # jitted chunk would compile twice)
-    params = jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.asarray(x).dtype), params)
-    if not bool(tree_finite(params)):
+    params = _strongly_typed(params)
+    if not bool(_tree_finite(params)):
         raise ValueError("`params` contain non-finite values (NaN or inf); start from finite parameters.")
     out = jax.eval_shape(loss, params)
     if not hasattr(out, "shape") or out.shape != ():
@@ -137,7 +141,7 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
     _checks.static_int(steps, "steps")
     _checks.static_int(chunk, "chunk")
     v_dtype = jnp.result_type(out.dtype, float)  # the dtypes of the recorded loss and gradient norm
-    g_dtype = jax.eval_shape(tree_norm, params).dtype
+    g_dtype = jax.eval_shape(_tree_norm, params).dtype
     if optimizer is None:
         run_chunk, carry = lbfgs_chunks(loss, params, tol, chunk, v_dtype, g_dtype)
     else:
@@ -169,11 +173,6 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
     return FitResult(params, history, taken, bool(gnorm <= tol), gnorm)
 
 
-def _cast_like(tree: PyTree, like: PyTree) -> PyTree:
-    """``tree`` with the dtypes of ``like`` (loop carries must keep their types)."""
-    return jax.tree.map(lambda x, y: jnp.asarray(x, dtype=jnp.asarray(y).dtype), tree, like)
-
-
 def _optax_chunks(loss, params, optimizer, tol, chunk, v_dtype, g_dtype):
     """A user's optax optimizer: one ``optimizer.update`` per step, in a ``scan`` of ``chunk`` steps.
 
@@ -183,10 +182,7 @@ def _optax_chunks(loss, params, optimizer, tol, chunk, v_dtype, g_dtype):
     """
     value_and_grad = optax.value_and_grad_from_state(loss)
 
-    # optax.lbfgs().init returns weakly typed scalars that its update returns strongly
-    # typed; without the cast the jitted chunk compiled twice (5-11 s more per fit measured
-    # on the design examples).
-    state = jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.asarray(x).dtype), optimizer.init(params))
+    state = _strongly_typed(optimizer.init(params))
     try:  # an optimizer with a line search keeps the last value and gradient in its state
         uses_state = optax.tree.get(state, "value") is not None and optax.tree.get(state, "grad") is not None
     except KeyError:  # found more than once: do not guess which
@@ -199,8 +195,8 @@ def _optax_chunks(loss, params, optimizer, tol, chunk, v_dtype, g_dtype):
 
         def step(_):
             v, g = value_and_grad(p, state=s) if uses_state else value_and_grad(p)
-            gnorm = tree_norm(g)
-            finite = jnp.isfinite(v) & tree_finite(g)
+            gnorm = _tree_norm(g)
+            finite = jnp.isfinite(v) & _tree_finite(g)
             stop = ~finite | (gnorm <= tol) | (index >= remaining)
 
             def update(_):

@@ -54,17 +54,6 @@ SLOPE_RTOL, DECREASE, INCREASE, MAX_RATE = 1e-4, 0.8, 1.5, 1.0  # optax's backtr
 _CURVATURE = 1e-10  # a pair is kept when s.y > _CURVATURE |s| |y|
 
 
-def tree_finite(tree: PyTree) -> Array:
-    """Whether every element of every leaf is finite (a scalar bool)."""
-    leaves = jax.tree.leaves(tree)
-    return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in leaves])) if leaves else jnp.array(True)
-
-
-def tree_norm(tree: PyTree) -> Array:
-    """The global l2 norm of a pytree."""
-    return jnp.sqrt(sum(jnp.sum(jnp.square(x)) for x in jax.tree.leaves(tree)))
-
-
 class _Memory(NamedTuple):
     """The L-BFGS pairs, a ring buffer: row ``(head - 1) % MEMORY`` is the newest."""
 
@@ -88,6 +77,11 @@ def _remember(m: _Memory, s: Array, y: Array) -> _Memory:
     added = _Memory(m.s.at[m.head].set(s), m.y.at[m.head].set(y), m.rho.at[m.head].set(1.0 / safe),
                     (m.head + 1) % MEMORY, sy / jnp.where(keep, y @ y, 1.0))
     return jax.tree.map(lambda a, b: jnp.where(keep, a, b), added, m)
+
+
+def _steepest(g: Array) -> Array:
+    """The first-step direction ``-min(1, 1/|g|) g`` (what :func:`_direction` gives with no pair)."""
+    return -jnp.minimum(1.0, 1.0 / jnp.linalg.norm(g)) * g
 
 
 def _direction(m: _Memory, g: Array) -> Array:
@@ -155,7 +149,7 @@ def lbfgs_chunks(loss: Callable[[PyTree], Array], params: PyTree, tol: float, ch
         d = _direction(memory, g)
         again = ~clear & ~(d @ g < 0.0)  # not a descent direction (or NaN): clear and restart
         memory = jax.tree.map(lambda e, m: jnp.where(again, e, m), _empty(n, dtype), memory)
-        d = jnp.where(again, _direction(memory, g), d)
+        d = jnp.where(again, _steepest(g), d)
         empty = ~jnp.any(memory.rho > 0.0)  # a search from no pairs is a restart too
         return d, jnp.asarray(d @ g, v_dtype), memory, clear | again | empty
 

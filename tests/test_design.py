@@ -189,12 +189,15 @@ def test_fit_errors_and_other_optimizers():
 # ---- fit's default algorithm (rolljax/_lbfgs.py) against optax's implementation of it ----------
 
 
+_A = np.random.default_rng(0).standard_normal((6, 4))
+_P0 = {"w": jnp.zeros(4), "b": jnp.array([1.0, -2.0]), "c": 0.5}  # "c", a Python float leaf, is weakly typed
+
+
 def _convex(p):
     """A smooth, strictly convex loss of a pytree (every L-BFGS pair has positive curvature);
     the loss at the minimum is about 5.6, so a gradient below ~1e-8 is not reachable in float64."""
-    a = jnp.asarray(np.random.default_rng(0).standard_normal((6, 4)))
-    return (jnp.sum(jnp.exp(0.3 * a @ p["w"])) + 0.5 * jnp.sum((p["w"] - 1.0) ** 2) + jnp.sum(p["b"] ** 4 + p["b"] ** 2)
-            + (p["c"] - 0.3) ** 2)
+    smooth = jnp.sum(jnp.exp(0.3 * _A @ p["w"])) + 0.5 * jnp.sum((p["w"] - 1.0) ** 2)
+    return smooth + jnp.sum(p["b"] ** 4 + p["b"] ** 2) + (p["c"] - 0.3) ** 2
 
 
 def test_default_fit_takes_optax_iterates_and_traces_the_loss_once():
@@ -203,7 +206,7 @@ def test_default_fit_takes_optax_iterates_and_traces_the_loss_once():
     of 3 steps the same result as in one chunk."""
     from rolljax._fit import default_optimizer
 
-    p0 = {"w": jnp.zeros(4), "b": jnp.array([1.0, -2.0]), "c": 0.5}  # a Python float leaf: weakly typed
+    p0 = _P0
     traces = []
 
     def counted(p):
@@ -225,10 +228,11 @@ def test_default_fit_stops_at_the_float64_floor_in_any_chunking():
     """A tolerance below what float64 resolves: the default fit stops once a search from an empty
     memory fails (not converged), after the same steps whatever the chunk size, and spends no more
     than two failed searches (31 + 161 evaluations) beyond its last step."""
-    p0 = {"w": jnp.zeros(4), "b": jnp.array([1.0, -2.0]), "c": 0.5}
+    p0 = _P0
     runs = {}
     for chunk in (1, 2, 50):
         evaluations = []
+
         def loss(p, evaluations=evaluations):
             jax.debug.callback(lambda: evaluations.append(1))  # runs once per evaluation
             return _convex(p)

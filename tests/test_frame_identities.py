@@ -26,10 +26,16 @@ from rolljax import paths
 NAMES = sorted(SURFACES)
 TS = jnp.linspace(0.05, 0.95, 9)
 A, B = 0.8, 0.15  # reparameterization phi(t) = 0.1 + A t + B t^3
+PHI = (0.1, A, B)
+
+
+def _cubic(coef, t):
+    """a0 + a1 t + a3 t^3 for coef = (a0, a1, a3)."""
+    return coef[0] + coef[1] * t + coef[2] * t**3
 
 
 def _phi(t):
-    return 0.1 + A * t + B * t**3
+    return _cubic(PHI, t)
 
 
 @functools.cache
@@ -48,13 +54,13 @@ def _everything(name):
         # (compile time), each variant its own data.
         def variant(q, shift, coef, ts):
             moved = lambda uv: q @ surface(uv) + shift  # noqa: E731
-            return one(rolljax.curve_on_surface(moved, lambda t: path(coef[0] + coef[1] * t + coef[2] * t**3)), ts)
+            return one(rolljax.curve_on_surface(moved, lambda t: path(_cubic(coef, t))), ts)
 
         eye, zero, same = jnp.eye(3), jnp.zeros(3), jnp.array([0.0, 1.0, 0.0])
         table = {  # name: (Q, b, (a0, a1, a3), ts)
             "base": (eye, zero, same, TS),
             "base_phi": (eye, zero, same, jax.vmap(_phi)(TS)),
-            "reparam": (eye, zero, jnp.array([0.1, A, B]), TS),  # path(phi(t)) at TS
+            "reparam": (eye, zero, jnp.array(PHI), TS),  # path(phi(t)) at TS
             "reverse": (eye, zero, jnp.array([1.0, -1.0, 0.0]), 1.0 - TS),  # path(1 - t) at 1 - TS
             "moved": (Q, b, same, TS),
         }
