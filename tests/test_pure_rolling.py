@@ -17,6 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 import rolljax
 from rolljax import cli, losses, paths, surfaces
@@ -25,18 +26,13 @@ SPIN = 1e-6  # max |omega_z| / |omega| along a designed motion (issue 6)
 
 
 def _expm_so3(rotvec):
-    """Rodrigues' formula for exp([rotvec]_x)."""
-    rotvec = np.asarray(rotvec, dtype=float)
-    angle = np.linalg.norm(rotvec)
-    if angle == 0.0:
-        return np.eye(3)
-    k = np.array([[0.0, -rotvec[2], rotvec[1]], [rotvec[2], 0.0, -rotvec[0]], [-rotvec[1], rotvec[0], 0.0]]) / angle
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+    """exp([rotvec]_x), from scipy: a reference independent of rolljax."""
+    return Rotation.from_rotvec(rotvec).as_matrix()
 
 
 def _rot_z(angle):
-    c, s = np.cos(angle), np.sin(angle)
-    return jnp.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    """The rotation by ``angle`` about z, from scipy."""
+    return Rotation.from_euler("z", angle).as_matrix()
 
 
 def _speed_of(curve):
