@@ -4,10 +4,22 @@ circles, Bezier and B-spline paths (with :func:`with_ends` to keep end points fi
 Combine with a surface through :func:`rolljax.curve_on_surface`.  The parameter
 ``t`` need not be arc length.  All paths are jet-safe and differentiable in
 their parameters (captured by closure).
+
+Break points.  A path that is only finitely smooth at some parameters (a
+B-spline at its interior knots) says so with a ``breaks`` attribute: a tuple of
+Python floats in its own parameter ``t``, sorted and distinct.  It is still called
+as ``path(t) -> (2,)``.  :func:`rolljax.arc_length` (and with it
+:func:`rolljax.arc_length_inverse` and :func:`rolljax.paired_states`) integrates such
+a path between its breaks, so that no quadrature panel straddles one.
+:func:`bspline` declares its knots; :func:`with_breaks` declares the breaks of any
+path.  Lines, circles and Bezier paths are analytic and have none.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
+import numbers
 from typing import Callable, Sequence
 
 import jax
@@ -18,6 +30,56 @@ from ._bezier import bezier_point
 
 Array = jax.Array
 Path = Callable[[Array], Array]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _PiecewisePath:
+    """``fn`` with its break points: immutable, and hashed and compared by identity like a closure (rolljax
+    keys its compiled programs on the path), so a cached compilation never meets changed breaks."""
+
+    fn: Path
+    breaks: tuple[float, ...]
+
+    def __call__(self, t: Array) -> Array:
+        return self.fn(t)
+
+
+def with_breaks(path: Path, breaks: Sequence[float]) -> Path:
+    r"""``path`` with the break points ``breaks`` declared: where it is not smooth, in its parameter ``t``.
+
+    :func:`rolljax.arc_length` then places quadrature panel edges at the breaks that lie
+    between its limits.  Breaks ``path`` already declares are kept (the union is taken).
+
+    Args:
+        path: ``path(t) -> (2,)``, smooth (analytic) between the breaks.
+        breaks: Python numbers (static, not traced), in any order.
+
+    Returns:
+        ``path(t) -> (2,)``, the same function, with a ``breaks`` attribute: the sorted,
+        distinct break points as a tuple of floats.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import paths, surfaces
+        >>> kink = paths.with_breaks(lambda t: jnp.stack([t, 2 * jnp.maximum(t - 0.3, 0.0)]), (0.3,))  # a corner
+        >>> kink.breaks, [round(float(x), 4) for x in kink(0.5)]
+        ((0.3,), [0.5, 0.4])
+        >>> curve = rolljax.curve_on_surface(surfaces.plane(), kink)
+        >>> round(float(rolljax.arc_length(curve, 0.0, 1.0)), 5)  # two straight pieces: 0.3 + 0.7 sqrt(5)
+        1.86525
+    """
+    _checks.check_callable(path, "path")
+    items = tuple(breaks)
+    if not all(isinstance(b, numbers.Real) for b in items):
+        raise TypeError(
+            f"`breaks` must be Python numbers (static), got {[type(b).__name__ for b in items]}; "
+            "break points fix the quadrature's panels, so they cannot be traced."
+        )
+    values = tuple(float(b) for b in items)
+    if not all(map(math.isfinite, values)):
+        raise ValueError(f"`breaks` must be finite, got {values}.")
+    values = set(values) | {float(b) for b in getattr(path, "breaks", ())}
+    return _PiecewisePath(path.fn if isinstance(path, _PiecewisePath) else path, tuple(sorted(values)))
 
 
 def line(start: Sequence[float] | Array, direction: Sequence[float] | Array) -> Path:
@@ -136,12 +198,20 @@ def bspline(control_points: Array, degree: int = 3) -> Path:
     The basis is evaluated by the Cox-de Boor recursion over all basis functions at
     once (no dynamic indexing; jet-safe), differentiable in the control points.
 
+    On each span the path is a polynomial; at an interior knot its ``k``-th derivative
+    jumps (in general).  The path declares them as its ``breaks`` (see :func:`with_breaks`), so
+    :func:`rolljax.arc_length`, :func:`rolljax.arc_length_inverse` and
+    :func:`rolljax.paired_states` integrate span by span: the arc length is as accurate
+    as for a smooth path, and its derivatives (with respect to the limits and the
+    control points) are those of the value.
+
     Args:
         control_points: ``(n, 2)`` with ``n >= degree + 1``.
         degree: the polynomial degree ``k >= 1`` (static).
 
     Returns:
-        ``path(t) -> (2,)``, for a scalar ``t``.
+        ``path(t) -> (2,)``, for a scalar ``t``, with ``path.breaks``: the ``n - k - 1``
+        interior knots ``i / (n - k)``, Python floats (``()`` for ``n = k + 1``, a Bezier path).
 
     Example:
         >>> import jax.numpy as jnp, rolljax
@@ -150,6 +220,8 @@ def bspline(control_points: Array, degree: int = 3) -> Path:
         [2.0, 1.5]
         >>> [float(x) for x in p(1.0)]  # clamped: ends at the last control point
         [4.0, 0.0]
+        >>> rolljax.paths.bspline(jnp.zeros((6, 2)), degree=2).breaks  # 6 points, degree 2: 4 spans
+        (0.25, 0.5, 0.75)
     """
     cp = jnp.asarray(control_points)
     degree = _checks.static_int(degree, "degree")
@@ -180,4 +252,4 @@ def bspline(control_points: Array, degree: int = 3) -> Path:
             basis = nxt
         return jnp.tensordot(jnp.stack(basis), cp, axes=1)
 
-    return path
+    return with_breaks(path, inner)
