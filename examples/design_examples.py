@@ -7,8 +7,8 @@
    relative to the torus's parallels (the example of ``tests/test_pure_rolling.py``, item 2).
 2. ``torus, zoom``: the same with ``rolljax.fit``'s default optimizer (L-BFGS with a zoom line search),
    to show what the design optimizer (L-BFGS with backtracking) saves in compilation.
-3. ``plate-ball 90``: ``rolljax design`` (item 3): a ball of radius 1 rolled without spin around a closed
-   loop on a plane comes back turned by 90 degrees about the vertical.
+3. ``plate-ball 90``: ``rolljax design`` (item 3, ``rolljax.examples.plate_ball``): a ball of radius 1 rolled
+   without spin around a closed loop on a plane comes back turned by 90 degrees about the vertical.
 4. ``plate-ball 180``: the same for 180 degrees (the ball's loop encloses a quarter of the sphere), with
    200 RK4 steps in the loss and 800 in the check.
 
@@ -21,7 +21,6 @@ as rough (repeat runs on 2 busy cores vary by about 30%).
 
 from __future__ import annotations
 
-import functools
 import io
 import time
 
@@ -34,7 +33,7 @@ import numpy as np  # noqa: E402
 import optax  # noqa: E402
 
 import rolljax  # noqa: E402
-from rolljax import cli, losses, paths, surfaces  # noqa: E402
+from rolljax import cli, examples, losses, paths, surfaces  # noqa: E402
 
 TORUS, BALL = surfaces.torus(2.0, 0.7), surfaces.sphere(0.4)
 START, END = jnp.array([0.0, 0.0]), jnp.array([1.0, 0.9])
@@ -75,25 +74,23 @@ def torus(optimizer) -> dict:
 
 
 def plate_ball_90() -> dict:
-    result = cli.design(["--no-figure"], out=io.StringIO())
+    result = cli.run(["design", "--no-figure"], out=io.StringIO())
     return dict(steps=result["steps"], converged=result["converged"], fit=result["fit_seconds"],
                 check=result["seconds"] - result["fit_seconds"], orientation=result["orientation_error"],
                 spin=result["max_spin_ratio"], end=max(result["closure_error_plane"], result["closure_error_ball"]))
 
 
 def plate_ball_180() -> dict:
-    turn = np.pi
-    loss = functools.partial(cli._reorientation_loss, turn=turn, steps=200)
+    # the ball's contact starts nearer its equator than the command's does: this loop spans 125 degrees
+    problem = examples.plate_ball(turn=np.pi, steps=200, ball_colatitude=1.55, check_steps=800)
     start = time.perf_counter()
-    res = rolljax.fit(loss, jnp.asarray(cli._initial_loop(area=turn)), steps=100,
-                      tol=1e-12)
+    res = rolljax.fit(problem.loss, problem.start, steps=100, tol=1e-12)
     fit_seconds = time.perf_counter() - start
-    # start the ball's contact nearer its equator than the command does: this loop spans 125 degrees
-    check = cli._check_reorientation(res.params, turn=turn, ball_u0=1.55, steps=800)
+    check = problem.check(res.params)
     return dict(steps=res.steps, converged=res.converged, fit=fit_seconds,
                 check=time.perf_counter() - start - fit_seconds,
-                orientation=check["orientation_error"], spin=check["max_spin_ratio"],
-                end=max(check["closure_error_plane"], check["closure_error_ball"]))
+                orientation=check.orientation_error, spin=check.max_spin_ratio,
+                end=max(check.closure_error_plane, check.closure_error_ball))
 
 
 def main() -> None:

@@ -6,6 +6,10 @@ r"""The paper's two contacts (Sec. V), a generic spin-rolling contact, and their
   :math:`z = (x^2 + y^2)/2` rolling on a cylinder of radius ``R`` along Viviani's
   curve (the cylinder cut by a sphere of radius ``2R``).
 * :func:`sphere_on_torus`: a ball rolling with spin on a torus.
+* :func:`paper_examples`: Section V recomputed, autodiff beside the closed forms and
+  the rolled motions' errors (what ``rolljax paper`` prints).
+* :func:`plate_ball`: the plate-ball problem, reorienting a ball by rolling it without
+  spin around a closed loop on a plane (what ``rolljax design`` fits).
 
 The ``*_closed_form`` functions give the paper's hand-derived formulas, both as
 corrected here and as printed where the paper is wrong (the errata).  They are
@@ -26,14 +30,21 @@ and against the no-slip motion):
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
-from . import _checks, paths, surfaces
-from ._contact import Contact
-from ._curve import Curve, curve_on_surface
+from . import _checks, _so3, losses, paths, surfaces
+from ._arclength import _gauss_legendre
+from ._arclength import speed as _speed
+from ._bezier import bernstein
+from ._contact import Contact, Kinematics, kinematics_unchecked
+from ._curve import Curve, curve_on_surface, surface_normal
+from ._forward import roll_along
+from ._motion import RollingErrors, Trajectory, roll, rolling_errors
+from ._partner import partner_curve
 
 Array = jax.Array
 
@@ -271,3 +282,466 @@ def sphere_on_torus(major_radius: float = 2.0, minor_radius: float = 0.7, radius
 
     on_ball = curve_on_surface(ball, wavy, orientation=-1)
     return Contact(fixed=on_torus, moving=on_ball)
+
+
+# ----------------------------------------------------------------------------- Section V recomputed
+
+
+class DiskExample(NamedTuple):
+    r"""Sec. V-A recomputed by :func:`paper_examples`: omega at stations, and B rolled two ways.
+
+    Attributes:
+        s: ``(n,)``, the stations' arc length (state ``[s, s]``, ``sigma = 1``).
+        omega: ``(n, 3)``, omega by autodiff, eq. (16), along the Darboux frame ``(e1, e2, e3)``.
+        omega_closed_form: ``(n, 3)``, the corrected :math:`\sigma(e_2/R + k e_3)`, along the
+            closed-form frame.
+        omega_printed: ``(n, 3)``, (20) as printed, :math:`\sigma(e_2/R - k e_3)`, likewise.
+        rolling: :class:`~rolljax.RollingErrors` of B driven by eq. (16).
+        rolling_printed: :class:`~rolljax.RollingErrors` of B driven by the printed (20).
+    """
+
+    s: Array
+    omega: Array
+    omega_closed_form: Array
+    omega_printed: Array
+    rolling: RollingErrors
+    rolling_printed: RollingErrors
+
+
+class VivianiExample(NamedTuple):
+    """Sec. V-B recomputed by :func:`paper_examples`: a roll, and autodiff beside (26)-(35) along it.
+
+    Attributes:
+        time: ``(n,)``, the stations' times, evenly spaced samples of ``trajectory``.
+        state: ``(n, 2)``, the contact state ``(theta, u)`` there.
+        kinematics: the :class:`~rolljax.Kinematics` there by autodiff, per unit ``sigma``
+            (each field with a leading axis ``n``).
+        closed_form: the :class:`VivianiClosedForm` there (each field ``(n,)``,
+            ``omega_frame`` ``(n, 3)``).
+        trajectory: the :class:`~rolljax.Trajectory` of the whole roll (eq. 16).
+        rolling: :class:`~rolljax.RollingErrors` of B integrated as a rigid body with eq. (16).
+    """
+
+    time: Array
+    state: Array
+    kinematics: Kinematics
+    closed_form: VivianiClosedForm
+    trajectory: Trajectory
+    rolling: RollingErrors
+
+
+def _relative(a: Array, b: Array) -> Array:
+    """The largest ``|a - b| / max(|b|, 1)``: relative for large ``b``, absolute near 0."""
+    return jnp.max(jnp.abs(a - b) / jnp.maximum(jnp.abs(b), 1.0))
+
+
+class PaperExamples(NamedTuple):
+    """Both examples of Sec. V, from :func:`paper_examples`."""
+
+    disk: DiskExample
+    viviani: VivianiExample
+
+    def summary(self) -> dict[str, float]:
+        """The largest difference of each autodiff quantity from its closed form, and of each motion from rolling.
+
+        Differences are ``|a - b| / max(|b|, 1)`` over all stations and components (relative
+        for large values, absolute near 0); the motions' are the largest slip and frame error
+        (:class:`~rolljax.RollingErrors`).  Keys: ``"A omega vs corrected"``, ``"A omega vs
+        printed (20)"``, ``"A slip (16)"``, ``"A slip (20)"``, ``"B speed"``, ``"B speed vs printed
+        (26)"``, ``"B invariants L"``, ``"B invariants L'"``, ``"B omega"``, ``"B slip (16)"``,
+        ``"B frame (16)"``.
+        """
+        a, b = self.disk, self.viviani
+        kin, cf = b.kinematics, b.closed_form
+        fixed, moving = kin.invariants_fixed, kin.invariants_moving
+        numbers = {
+            "A omega vs corrected": _relative(a.omega, a.omega_closed_form),
+            "A omega vs printed (20)": _relative(a.omega, a.omega_printed),
+            "A slip (16)": jnp.max(a.rolling.slip),
+            "A slip (20)": jnp.max(a.rolling_printed.slip),
+            "B speed": _relative(fixed.speed, cf.speed_fixed),
+            "B speed vs printed (26)": _relative(fixed.speed, cf.speed_fixed_printed),
+            "B invariants L": _relative(jnp.stack([fixed.kg, fixed.kn, fixed.tau_g]),
+                                        jnp.stack([cf.kg, cf.kn, cf.tau_g])),
+            "B invariants L'": _relative(jnp.stack([moving.kg, moving.kn, moving.tau_g]),
+                                         jnp.stack([cf.kg_moving, cf.kn_moving, cf.tau_g_moving])),
+            "B omega": _relative(kin.omega_frame, cf.omega_frame),
+            "B slip (16)": jnp.max(b.rolling.slip),
+            "B frame (16)": jnp.max(b.rolling.frame),
+        }
+        return {key: float(value) for key, value in numbers.items()}
+
+
+def _viviani_sigma(t: Array) -> Array:
+    """The rolling speed of :func:`paper_examples`'s Sec. V-B roll."""
+    return 1.0 + 0.3 * jnp.sin(t)
+
+
+def paper_examples(disk_radius: float | Array = 1.0, curvature: float | Array = 0.5,
+                   cylinder_radius: float | Array = 1.0, v0: float | Array = 0.5, duration: float | Array = 3.0,
+                   steps: int = 300, substeps: int = 4, disk_stations: int = 4,
+                   viviani_stations: int = 6) -> PaperExamples:
+    r"""Section V of Cui and Dai (2010) recomputed: autodiff beside the paper's closed forms, and the motions.
+
+    * V-A, :func:`disk_on_plane` (radius ``disk_radius``, curvature ``curvature``, ``sigma = 1``):
+      omega of eq. (16) at ``disk_stations`` arc lengths in ``[0, duration]``, beside the
+      corrected :math:`\sigma(e_2/R + k e_3)` and the printed (20), :math:`\sigma(e_2/R - k e_3)`
+      (from :func:`disk_on_plane_closed_form`); and B integrated as a rigid body
+      (:func:`rolljax.rolling_errors`) with each of the two, from state ``[0, 0]``.  The
+      printed spin sign makes the disk slip.
+    * V-B, :func:`viviani_paraboloid` (``cylinder_radius``, ``v0``): the contact rolled by
+      :func:`rolljax.roll` from state ``(theta, u) = (0.3, 0.2)`` at :math:`\sigma = 1 + 0.3\sin t`, and at
+      ``viviani_stations`` evenly spaced samples of it the invariants, ``ds/dtheta`` and
+      omega by autodiff beside (26), (29), (34), (35) (from
+      :func:`viviani_paraboloid_closed_form`); and B integrated as a rigid body with eq. (16).
+
+    Both motions use ``steps`` output intervals of ``substeps`` RK4 steps over ``duration``.
+
+    Args:
+        disk_radius, curvature: scalars, V-A's ``R > 0`` and ``k``.
+        cylinder_radius, v0: scalars, V-B's ``R > 0`` and :math:`v_0`.
+        duration: the time of each motion (V-A: also the largest station's arc length).
+        steps, substeps: static ints >= 1.
+        disk_stations, viviani_stations: static ints >= 1, the numbers of stations.
+
+    Returns:
+        A :class:`PaperExamples` ``(disk, viviani)`` of a :class:`DiskExample` and a
+        :class:`VivianiExample`.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> ex = rolljax.examples.paper_examples(duration=1.0, steps=10, substeps=1, disk_stations=2)
+        >>> [round(float(x), 6) + 0.0 for x in ex.disk.omega[1]]  # at s = 1: (0, 1/R, k) along (e1, e2, e3), (16)
+        [0.0, 1.0, 0.5]
+        >>> [round(float(x), 6) + 0.0 for x in ex.disk.omega_printed[1]]  # (20) as printed: the spin sign is wrong
+        [0.0, 1.0, -0.5]
+        >>> float(jnp.max(ex.disk.rolling_printed.slip)) > 0.1  # and the disk slips
+        True
+        >>> bool(jnp.allclose(ex.viviani.kinematics.omega_frame, ex.viviani.closed_form.omega_frame))  # (35)
+        True
+    """
+    for value, name in ((disk_stations, "disk_stations"), (viviani_stations, "viviani_stations")):
+        _checks.static_int(value, name)
+    disk = disk_on_plane(disk_radius, curvature)
+    s = jnp.linspace(0.0, duration, disk_stations)
+    omega = jax.vmap(lambda si: kinematics_unchecked(disk, jnp.stack([si, si]), 1.0).omega_frame)(s)
+    cf = disk_on_plane_closed_form(disk_radius, curvature, s, 1.0)
+    frame = jnp.stack([cf.e1, cf.e2, cf.e3])  # (3 vectors, 3 components, n)
+
+    def printed(state: Array, sigma: Array) -> Array:
+        return disk_on_plane_closed_form(disk_radius, curvature, state[0], sigma).omega_printed
+
+    zero = jnp.zeros(2)
+    disk_example = DiskExample(
+        s, omega, jnp.einsum("ijn,jn->ni", frame, cf.omega), jnp.einsum("ijn,jn->ni", frame, cf.omega_printed),
+        rolling_errors(disk, zero, 1.0, duration, steps, substeps=substeps),
+        rolling_errors(disk, zero, 1.0, duration, steps, omega=printed, substeps=substeps),
+    )
+    viviani = viviani_paraboloid(cylinder_radius, v0)
+    start = jnp.array([0.3, 0.2])
+    traj = roll(viviani, start, _viviani_sigma, duration, steps, substeps=substeps)
+    idx = np.linspace(0, steps, viviani_stations).round().astype(int)
+    states = traj.state[idx]
+    kin = jax.vmap(lambda st: kinematics_unchecked(viviani, st, 1.0))(states)
+    vcf = jax.vmap(lambda st: viviani_paraboloid_closed_form(cylinder_radius, v0, st[0], st[1]))(states)
+    errors = rolling_errors(viviani, start, _viviani_sigma, duration, steps, substeps=substeps)
+    return PaperExamples(disk_example, VivianiExample(traj.time[idx], states, kin, vcf, traj, errors))
+
+
+# ----------------------------------------------------------------------------- the plate-ball problem
+
+
+class PlateBallCheck(NamedTuple):
+    """What :attr:`PlateBall.check` measures on a motion rebuilt from a loop (floats, NumPy arrays).
+
+    Attributes:
+        orientation_error: rad, the angle between B's net rotation :math:`R(1)R(0)^\\top`
+            and the target :math:`R_z(\\text{turn})` (:func:`rolljax.losses.net_rotation`).
+        net_angle: rad, the angle of the net rotation (its logarithm's norm), in ``[0, pi]``.
+        net_axis: ``(3,)``, its unit axis, turning counterclockwise about it (zeros for no rotation).
+        max_spin_ratio: the largest :math:`|\\omega\\cdot e_3| / |\\omega|` along the roll.
+        closure_error_plane, closure_error_ball: the distance between the first and last
+            contact point on the plane, and between the first and last material contact
+            point of the ball (in its own coordinates).
+        pairing_error: the largest :math:`|\\text{state} - (t, t)|`: both curves are rolled
+            at the plane path's speed, so no slip keeps their parameters equal.
+        area: the area the ball's contact loop encloses on the ball (Green's theorem);
+            the ball turns by ``area / radius**2``.
+        plane_points, ball_points: ``(n, 3)``, the contact points on the plane and on the
+            ball (in the ball's coordinates) along the roll.
+        contact: the :class:`~rolljax.Contact` rolled: the plane loop and the ball's
+            partner curve, both parameterized by time in ``[0, 1]``.
+    """
+
+    orientation_error: float
+    net_angle: float
+    net_axis: np.ndarray
+    max_spin_ratio: float
+    closure_error_plane: float
+    closure_error_ball: float
+    pairing_error: float
+    area: float
+    plane_points: np.ndarray
+    ball_points: np.ndarray
+    contact: Contact
+
+
+class PlateBall(NamedTuple):
+    """The plate-ball problem from :func:`plate_ball`.
+
+    Attributes:
+        loss: ``loss(interior) -> ()``, the squared angle (rad^2) between the ball's net
+            rotation and the target, for the loop's free control points ``interior``,
+            ``(degree - 1, 2)``; pure, for :func:`rolljax.fit` (jit, grad, vmap).
+        start: ``(degree - 1, 2)``, the initial guess: the Bezier fit of a circle whose area
+            gives the turn.
+        check: ``check(interior) -> PlateBallCheck``, an independent check of a loop
+            (eager: it compiles its own pieces and returns floats, not for use under ``jit``).
+        loop: ``loop(interior) -> path``, the closed plane path ``path(t) -> (2,)``, ``t`` in ``[0, 1]``.
+        target: ``(3, 3)``, the wanted net rotation :math:`R_z(\\text{turn})`.
+        turn, radius: as given to :func:`plate_ball`.
+    """
+
+    loss: Callable[[Array], Array]
+    start: Array
+    check: Callable[[Array], PlateBallCheck]
+    loop: Callable[[Array], Callable[[Array], Array]]
+    target: Array
+    turn: float | Array
+    radius: float | Array
+
+
+def _enclosed_area(path: Callable[[Array], Array], times: Array, radius: Array, nodes: int = 8) -> float:
+    r"""The area a closed path ``path(t) = (u, v)`` in :func:`rolljax.surfaces.sphere`'s chart encloses.
+
+    Green's theorem, :math:`r^2\iint \sin u\,du\,dv = \pm r^2\oint \cos u\,dv`, for a loop that
+    does not go round a pole; Gauss-Legendre with ``nodes`` points on each interval of ``times``.
+    """
+    x, w = _gauss_legendre(nodes)
+    lo, hi = times[:-1, None], times[1:, None]
+    ts = (0.5 * (lo + hi) + 0.5 * (hi - lo) * x[None]).reshape(-1)
+    ws = (0.5 * (hi - lo) * w[None]).reshape(-1)
+
+    def integrand(t: Array) -> Array:
+        uv, duv = jax.jvp(path, (t,), (jnp.ones_like(t),))
+        return jnp.cos(uv[0]) * duv[1]
+
+    return float(radius**2 * jnp.abs(jnp.sum(ws * jax.jit(jax.vmap(integrand))(ts))))
+
+
+def plate_ball(turn: float | Array = 0.5 * np.pi, radius: float | Array = 1.0, steps: int = 100, degree: int = 7, *,
+               ball_colatitude: float | Array = 1.3, check_steps: int = 400) -> PlateBall:
+    r"""The plate-ball problem: a closed loop on a plane that turns a ball rolled around it without spin.
+
+    A ball of radius :math:`r` rolls on the plane :math:`z = 0` without slipping and without
+    spinning (:math:`\omega\cdot e_z = 0`).  Its contact point follows a closed loop
+    :math:`p(t)` from the origin back to it, :math:`t \in [0, 1]`: a Bezier path of ``degree``
+    whose end control points are at the origin and whose ``degree - 1`` interior ones are free.
+    No slip moves the centre with the contact, :math:`\dot c = \dot p`, and makes the contact
+    point of the ball at rest, :math:`\dot c + \omega\times(-r e_z) = 0`, so
+    :math:`\omega = e_z\times\dot p / r`: the motion is fixed by the loop.
+
+    The ball comes back to the origin, but turned: its net rotation :math:`R(1)R(0)^\top` is not
+    the identity.  Without spin the ball's contact path :math:`L'` has the geodesic curvature of
+    the plane's, :math:`k_g' = k_g` (eq. 17, Corollary 1), so the two tangent planes' frames are
+    carried along by parallel transport, each on its own surface.  On the flat plane that returns
+    a vector to itself; on the ball it returns it rotated by the integral of the Gauss curvature
+    :math:`1/r^2` over the region :math:`L'` encloses (Gauss-Bonnet).  When :math:`L'` closes as
+    well, the net rotation is therefore about the vertical by the angle
+
+    .. math:: \theta = A / r^2,
+
+    with :math:`A` the area enclosed on the ball; a clockwise loop on the plane turns the ball
+    counterclockwise about :math:`+z`.  The design asks for :math:`R(1)R(0)^\top = R_z(\text{turn})`,
+    and its loss is :math:`\theta^2` of :func:`rolljax.losses.net_rotation` against that target,
+    through :func:`rolljax.roll_along` with spin 0 (B's path is constructed, never fitted) and
+    ``steps`` RK4 steps.  For a small loop :math:`L'` is nearly congruent to the plane's loop, so
+    the start is the least-squares Bezier fit (64 samples) of the circle of area
+    :math:`|\text{turn}|\,r^2` through the origin, heading :math:`+x`, clockwise for a positive
+    ``turn`` (for 90 degrees it is off by 0.84 rad).
+
+    The check rolls the loop by other means: B's path from ``roll_along`` (``check_steps`` steps
+    of 2 RK4 substeps) is made a smooth curve (:func:`rolljax.partner_curve`), the contact of the
+    two curves is rolled by :func:`rolljax.roll` (``4 check_steps`` steps) at the plane path's
+    speed, and along it the spin, closure, net rotation and the area enclosed on the ball are
+    measured.  The area comes from Green's theorem in the sphere's chart
+    :math:`(u, v)` (colatitude, longitude, :func:`rolljax.surfaces.sphere`), where
+    :math:`dA = r^2\sin u\,du\,dv`:
+
+    .. math:: A = r^2 \iint \sin u\,du\,dv = r^2\Big|\oint \cos u\,dv\Big|,
+
+    for a loop that does not go round a pole of the chart.  The ball starts touching at
+    :math:`(u, v) = (\text{ball\_colatitude}, 0)` with the plane's :math:`+x` along its parallel
+    (angle :math:`\pi/2`); the loop does not depend on it, the check's accuracy does (its path
+    should keep away from the chart's poles).
+
+    Args:
+        turn: the wanted turn about :math:`+z`, rad, nonzero.
+        radius: the ball's radius :math:`r > 0`.
+        steps: RK4 steps of ``roll_along`` inside the loss (static int >= 1).
+        degree: the loop's Bezier degree (static int >= 3); ``degree - 1`` free control points.
+        ball_colatitude: the colatitude at which the ball first touches.
+        check_steps: ``roll_along`` steps of the check's partner curve (static int >= 1).
+
+    Returns:
+        A :class:`PlateBall` ``(loss, start, check, loop, target, turn, radius)``.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> problem = rolljax.examples.plate_ball(turn=jnp.pi / 2)
+        >>> problem.start.shape  # degree 7: the interior control points of the loop
+        (6, 2)
+        >>> round(float(jnp.sqrt(problem.loss(problem.start))), 2)  # the circle of area pi/2: off by 0.84 rad
+        0.84
+        >>> half = rolljax.examples.plate_ball(turn=jnp.pi / 2, radius=0.5)  # the same problem, half the size
+        >>> bool(jnp.allclose(half.start, 0.5 * problem.start)), round(float(jnp.sqrt(half.loss(half.start))), 2)
+        (True, 0.84)
+    """
+    _checks.check_positive(radius, "radius")
+    steps = _checks.static_int(steps, "steps")
+    degree = _checks.static_int(degree, "degree", minimum=3)
+    check_steps = _checks.static_int(check_steps, "check_steps")
+    if _checks.is_concrete(turn) and (np.shape(turn) != () or not np.isfinite(turn) or turn == 0):
+        raise ValueError(f"`turn` must be a nonzero finite scalar (rad), got {turn!r}.")
+    plane, ball = surfaces.plane(), surfaces.sphere(radius)
+    uv0, angle0 = jnp.stack([jnp.asarray(ball_colatitude, float), 0.0]), 0.5 * jnp.pi
+    target = _so3.rot_z(turn)
+
+    def loop(interior: Array) -> Callable[[Array], Array]:
+        interior = _checks.check_array_shape(interior, "interior", (degree - 1, 2))
+        zero = jnp.zeros(2, interior.dtype)
+        return paths.bezier(paths.with_ends(zero, interior, zero))
+
+    def loss(interior: Array) -> Array:
+        traj = roll_along(plane, loop(interior), ball, uv0, angle0, 1.0, steps)
+        return losses.net_rotation(traj, target)
+
+    def check(interior: Array) -> PlateBallCheck:
+        path = loop(interior)
+        along = roll_along(plane, path, ball, uv0, angle0, 1.0, check_steps, substeps=2)
+        partner = partner_curve(plane, path, ball, along)
+        fixed = curve_on_surface(plane, path)
+        contact = Contact(fixed, partner)
+        traj = roll(contact, jnp.zeros(2), lambda t: _speed(fixed, t), 1.0, 4 * check_steps)
+
+        @jax.jit
+        def sample(states: Array) -> tuple[Array, Array, Array]:  # contact points on A and B, A's normal
+            return (jax.vmap(fixed.point)(states[:, 0]), jax.vmap(partner.point)(states[:, 1]),
+                    jax.vmap(lambda t: surface_normal(plane, path(t)))(states[:, 0]))
+
+        pa, pb, e3 = (np.asarray(x) for x in sample(traj.state))
+        w = np.asarray(traj.omega)  # eq. (16) along the roll; its spin is omega . e3 (eq. 15)
+        net = np.asarray(_so3.log(traj.rotation[-1] @ traj.rotation[0].T))  # angle * axis, angle in [0, pi]
+        angle = float(np.linalg.norm(net))
+        return PlateBallCheck(
+            orientation_error=float(np.sqrt(losses.net_rotation(traj, target))),
+            net_angle=angle,
+            net_axis=net / angle if angle > 0 else np.zeros(3),
+            max_spin_ratio=float(np.max(np.abs(np.sum(w * e3, axis=1)) / np.linalg.norm(w, axis=1))),
+            closure_error_plane=float(np.linalg.norm(pa[-1] - pa[0])),
+            closure_error_ball=float(np.linalg.norm(pb[-1] - pb[0])),
+            pairing_error=float(np.max(np.abs(np.asarray(traj.state) - np.asarray(traj.time)[:, None]))),
+            area=_enclosed_area(partner.path, along.time, radius),
+            plane_points=pa,
+            ball_points=pb,
+            contact=contact,
+        )
+
+    t = jnp.linspace(0.0, 1.0, 64)
+    rho = radius * jnp.sqrt(jnp.abs(turn) / jnp.pi)
+    circle = jnp.stack([rho * jnp.sin(2 * jnp.pi * t), jnp.sign(turn) * rho * (jnp.cos(2 * jnp.pi * t) - 1.0)], -1)
+    basis = jax.vmap(lambda ti: bernstein(degree, ti))(t)
+    start = jnp.linalg.lstsq(basis[:, 1:-1], circle)[0]  # the fixed ends are at the origin
+    return PlateBall(loss, start, check, loop, target, turn, radius)
+
+
+# ----------------------------------------------------------------------------- the commands' figures
+# (matplotlib, imported when called; drawn with rolljax.plot)
+
+
+def _paper_figure(path: str, trajectory: Trajectory, cylinder_radius: float, v0: float) -> None:
+    """``rolljax paper``'s figure of Sec. V-B: A with L and its Darboux frames, and B at three times of the roll."""
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import MaxNLocator
+
+    from . import plot
+
+    traj, contact = trajectory, viviani_paraboloid(cylinder_radius, v0)
+    cylinder = surfaces.cylinder(cylinder_radius)
+    fig = plt.figure(figsize=(12, 5.5))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    plot.surface_patch(ax, cylinder, (0, 2 * np.pi), (-2.2 * cylinder_radius, 2.2 * cylinder_radius), color="tab:gray")
+    plot.curve_with_frames(ax, contact.fixed, jnp.linspace(0, 4 * np.pi, 200), color="k", linewidth=1.0,
+                           label="Viviani's curve")
+    rolled = jnp.linspace(traj.state[0, 0], traj.state[-1, 0], 60)
+    plot.curve_with_frames(ax, contact.fixed, rolled, n_frames=5, scale=0.4, color="tab:orange",
+                           label="L (contact path on A)")
+    arrows = [Line2D([], [], color=c, lw=2, label=name) for c, name in zip(plot.FRAME_COLORS, (
+        "e1: tangent of L", "e2 = e3 x e1", "e3: normal of A"))]
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + arrows, loc="upper left", fontsize=8)
+    ax.set_title("A: cylinder, Viviani curve L and Darboux frames")
+    ax2 = fig.add_subplot(1, 2, 2, projection="3d")
+    plot.surface_patch(ax2, cylinder, (0, 2 * np.pi), (-0.5, 2.5), color="tab:gray")
+    plot.curve_with_frames(ax2, contact.fixed, rolled, color="tab:orange", label="L (contact path on A)")
+    for k, color in zip((0, len(traj.time) // 2, len(traj.time) - 1), ("tab:blue", "tab:purple", "tab:red")):
+        pose, u = (traj.rotation[k], traj.translation[k]), float(traj.state[k, 1])
+        plot.surface_patch(ax2, surfaces.paraboloid(1.0, 1.0), (u - 0.6, u + 0.6), (v0 - 0.6, v0 + 0.6), n=15,
+                           pose=pose, color=color, alpha=0.3)
+        plot.curve_with_frames(ax2, contact.moving, jnp.linspace(u - 0.6, u + 0.6, 30), pose=pose, color=color,
+                               linewidth=1.5, label=f"L' on B at t = {float(traj.time[k]):.1f}")
+    ax2.set_title("B (paraboloid patch near the contact) at three times")
+    ax2.legend(loc="upper left", fontsize=8)
+    for axes in (ax, ax2):
+        plot.set_equal_aspect(axes)
+        for axis in (axes.xaxis, axes.yaxis, axes.zaxis):
+            axis.set_major_locator(MaxNLocator(4, steps=[1, 2, 5, 10]))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _plate_ball_figure(path: str, problem: PlateBall, interior: Array, check: PlateBallCheck) -> None:
+    """``rolljax design``'s figure: the initial and fitted loops on the plane, and the ball's contact loop."""
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
+
+    from . import plot
+
+    ts = jnp.linspace(0.0, 1.0, 400)
+    fig = plt.figure(figsize=(12, 5.5))
+    ax = fig.add_subplot(1, 2, 1)
+    guess = f"initial guess (circle of area {abs(float(problem.turn)) * float(problem.radius) ** 2:.4f})"
+    for params, style, label in ((problem.start, dict(color="tab:gray", ls="--"), guess),
+                                 (interior, dict(color="tab:orange", lw=2), "fitted loop")):
+        xy = np.asarray(jax.vmap(problem.loop(jnp.asarray(params)))(ts))
+        ax.plot(xy[:, 0], xy[:, 1], label=label, **style)
+    cp = np.concatenate([np.zeros((1, 2)), np.asarray(interior), np.zeros((1, 2))])
+    ax.plot(cp[:, 0], cp[:, 1], "o:", color="tab:orange", ms=4, lw=0.8, alpha=0.6, label="control points")
+    ax.plot([0.0], [0.0], "ks", label="start = end")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title("A: the plane, contact path L (closed)")
+    ax.legend(loc="lower center", fontsize=7, framealpha=0.8)
+    ax = fig.add_subplot(1, 2, 2, projection="3d")
+    r, turn = float(problem.radius), float(problem.turn)
+    plot.surface_patch(ax, surfaces.sphere(r), (0.0, np.pi), (0.0, 2 * np.pi), n=30, color="tab:gray", alpha=0.2)
+    pb = check.ball_points
+    ax.plot(pb[:, 0], pb[:, 1], pb[:, 2], color="tab:blue", lw=2, label="contact path L' on the ball")
+    ax.scatter([pb[0, 0]], [pb[0, 1]], [pb[0, 2]], color="k", marker="s", label="start = end")
+    ax.set_title(f"B: the ball (radius {r:g}) in its own axes x, y, z\n"
+                 f"enclosed area {check.area:.5f} (|turn| r^2 = {abs(turn) * r**2:.5f})")
+    plot.set_equal_aspect(ax)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # no tick labels: seen end-on, the x axis's would crowd
+        axis.set_major_locator(MaxNLocator(3, steps=[1, 2, 5, 10]))
+        axis.set_ticklabels([])
+    c = pb.mean(axis=0)  # look at the loop from outside the ball, a little from above and aside
+    ax.view_init(elev=float(np.degrees(np.arcsin(c[2] / np.linalg.norm(c)))) + 15.0,
+                 azim=float(np.degrees(np.arctan2(c[1], c[0]))) - 25.0)
+    ax.legend(loc="upper left", fontsize=8)
+    fig.suptitle(f"Pure rolling around the loop turns the ball by {np.degrees(check.net_angle):.4f} degrees "
+                 "about the vertical")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)

@@ -1,4 +1,4 @@
-"""The main job (``rolljax paper``) and the README's example code."""
+"""The console command (``rolljax paper``, the main job; ``rolljax design``'s progress bar) and the README's code."""
 
 import io
 import pathlib
@@ -7,27 +7,71 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
-from rolljax import cli
+from rolljax import cli, examples
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def test_paper_command(tmp_path):
-    out = io.StringIO()
-    err = cli.paper(["--out", str(tmp_path)], out=out)
-    text = out.getvalue()
-    # autodiff agrees with the corrected closed forms, not with the printed ones
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    out, figures = io.StringIO(), tmp_path_factory.mktemp("paper")
+    return cli.run(["paper", "--out", str(figures)], out=out), out.getvalue(), figures
+
+
+def _rel(a, b):
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1.0)))
+
+
+def test_paper_numbers_against_the_closed_forms(paper_run):
+    """What `rolljax paper` prints, `examples.paper_examples`, against the hand-derived closed forms of
+    `rolljax.examples`, recomputed here at the stations it returns: autodiff agrees with the corrected
+    forms, not with the printed (20) and (26); B rolls without slip with (16), slips with the printed (20)."""
+    ex = paper_run[0]
+    p, a, b = cli._PAPER, ex.disk, ex.viviani
+    np.testing.assert_allclose(a.s, np.linspace(0.0, p["duration"], 4), rtol=0, atol=1e-15)
+    cf = examples.disk_on_plane_closed_form(p["disk_radius"], p["curvature"], a.s, 1.0)
+    frame = np.stack([cf.e1, cf.e2, cf.e3])  # (e_i, component, station)
+    in_a = np.einsum("ni,ijn->jn", a.omega, frame)  # autodiff's frame components on the closed-form frame
+    assert _rel(in_a, cf.omega) < 1e-13 and _rel(in_a, cf.omega_printed) > 0.5
+    sigma_k = np.array([0.0, 1.0 / p["disk_radius"], p["curvature"]])  # (0, 1/R, k) along (e1, e2, e3)
+    assert _rel(a.omega, np.broadcast_to(sigma_k, a.omega.shape)) < 1e-13
+    np.testing.assert_allclose(a.omega_closed_form, np.broadcast_to(sigma_k, a.omega.shape), atol=1e-15)
+    np.testing.assert_allclose(a.omega_printed, np.broadcast_to(sigma_k * [1, 1, -1], a.omega.shape), atol=1e-15)
+    assert float(a.rolling.slip.max()) < 1e-9 and float(a.rolling_printed.slip.max()) > 0.5
+    # V-B: the stations are evenly spaced samples of the roll it returns
+    idx = np.linspace(0, p["steps"], 6).round().astype(int)
+    np.testing.assert_array_equal(b.state, b.trajectory.state[idx])
+    np.testing.assert_allclose(b.time, np.linspace(0.0, p["duration"], 6), atol=1e-12)
+    vcf = examples.viviani_paraboloid_closed_form(p["cylinder_radius"], p["v0"], b.state[:, 0], b.state[:, 1])
+    fixed, moving = b.kinematics.invariants_fixed, b.kinematics.invariants_moving
+    assert _rel(fixed.speed, vcf.speed_fixed) < 1e-13 and _rel(fixed.speed, vcf.speed_fixed_printed) > 0.1
+    assert _rel([fixed.kg, fixed.kn, fixed.tau_g], [vcf.kg, vcf.kn, vcf.tau_g]) < 1e-13
+    assert _rel([moving.kg, moving.kn, moving.tau_g], [vcf.kg_moving, vcf.kn_moving, vcf.tau_g_moving]) < 1e-13
+    assert _rel(b.kinematics.omega_frame, vcf.omega_frame.T) < 1e-13
+    for field, value in zip(vcf._fields, vcf):  # the closed forms it returns are those
+        np.testing.assert_allclose(np.asarray(getattr(b.closed_form, field)).T, value, rtol=1e-15, err_msg=field)
+    assert float(b.rolling.slip.max()) < 1e-9 and float(b.rolling.frame.max()) < 1e-9
+
+
+def test_paper_command(paper_run):
+    """`rolljax paper` prints the summary of the numbers it returns and marks the errata; it writes the figure."""
+    ex, text, figures = paper_run
+    summary = ex.summary()
     for key in ("A omega vs corrected", "B speed", "B invariants L", "B invariants L'", "B omega"):
-        assert err[key] < 1e-13, (key, err[key])
-    assert err["A omega vs printed (20)"] > 0.5
-    assert err["B speed vs printed (26)"] > 0.1
-    # the motion: rolling without slip with (16), slipping with the printed (20)
-    assert err["A slip (16)"] < 1e-9 and err["B slip (16)"] < 1e-9 and err["B frame (16)"] < 1e-9
-    assert err["A slip (20)"] > 0.5
-    assert text.count("ERRATUM") >= 3
-    figure = tmp_path / "rolljax_paper.png"
-    assert figure.exists() and figure.stat().st_size > 10_000
+        assert summary[key] < 1e-13, (key, summary[key])
+    assert summary["A omega vs printed (20)"] > 0.5 and summary["B speed vs printed (26)"] > 0.1
+    assert summary["A slip (16)"] < 1e-9 and summary["B slip (16)"] < 1e-9 and summary["B frame (16)"] < 1e-9
+    assert summary["A slip (20)"] > 0.5
+    printed = dict(re.findall(r"^  (\S.*?)\s+([-+0-9.]+e[-+]\d+)$", text.split("Summary")[1], flags=re.M))
+    assert printed.keys() == summary.keys()
+    for key, value in summary.items():
+        assert abs(float(printed[key]) - value) <= 5e-3 * value, (key, printed[key], value)
+    assert text.count("ERRATUM") >= 3 and re.search(r"Done in \d+\.\d s\.", text)
+    figure = figures / "rolljax_paper.png"
+    assert f"Figure written to {figure}" in text and figure.stat().st_size > 10_000
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -35,9 +79,47 @@ def test_console_script_help_and_unknown_command():
     exe = pathlib.Path(sys.executable).with_name("rolljax")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "rolljax.cli"]
     res = subprocess.run(cmd + ["--help"], capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0 and "paper" in res.stdout
+    assert res.returncode == 0 and "paper" in res.stdout and "design" in res.stdout
+    res = subprocess.run(cmd + ["design", "--help"], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and "--max-steps" in res.stdout and "--no-figure" in res.stdout
     res = subprocess.run(cmd + ["nonsense"], capture_output=True, text=True, timeout=120)
-    assert res.returncode == 2 and "unknown command 'nonsense'" in res.stderr
+    assert res.returncode == 2 and "invalid choice: 'nonsense'" in res.stderr
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_design_progress_redraws_in_place_only_on_a_terminal():
+    """`rolljax design`'s progress bar: `\\r` redraws on a terminal; a redirected log gets one line per step,
+    each step once (fit reports its last step again when it stops)."""
+    calls = [(1, 0.36), (2, 1e-4), (3, 1e-14), (3, 1e-14)]  # (step, loss = error^2)
+    log, terminal = io.StringIO(), _Terminal()
+    for out in (log, terminal):
+        callback = cli._progress(out, goal=1e-6, width=30)
+        for step, loss in calls:
+            callback(step, loss, None)
+    lines = log.getvalue().splitlines()
+    assert "\r" not in log.getvalue() and len(lines) == 3
+    assert [int(re.search(r"step +(\d+) ", line).group(1)) for line in lines] == [1, 2, 3]
+    errors = [float(re.search(r"error (\S+) rad", line).group(1)) for line in lines]
+    np.testing.assert_allclose(errors, [0.6, 1e-2, 1e-7], rtol=1e-2)
+    # log scale from the first error, 0.6, to the goal: 30 log(0.6 / 0.01) / log(0.6 / 1e-6) = 9.2; full below
+    assert [line.count("#") for line in lines] == [0, 9, 30]
+    drawn = terminal.getvalue()
+    assert "\n" not in drawn and drawn.split("\r") == ["", *lines, lines[-1]]
+
+
+def test_plate_ball_argument_errors():
+    with pytest.raises(ValueError, match="`turn` must be a nonzero finite scalar"):
+        examples.plate_ball(turn=0.0)
+    with pytest.raises(ValueError, match="`radius` must be a positive number"):
+        examples.plate_ball(radius=-1.0)
+    with pytest.raises(ValueError, match=r"`degree` must be a Python int >= 3"):
+        examples.plate_ball(degree=2)
+    with pytest.raises(ValueError, match=r"`interior` must have shape \(6, 2\), got shape \(5, 2\)"):
+        examples.plate_ball().loss(np.zeros((5, 2)))
 
 
 def _python_blocks(text):

@@ -20,7 +20,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import rolljax
-from rolljax import cli, losses, paths, surfaces
+from rolljax import cli, examples, losses, paths, surfaces
 
 SPIN = 1e-6  # max |omega_z| / |omega| along a designed motion (issue 6)
 
@@ -278,7 +278,7 @@ def test_pure_rolling_path_design_on_a_torus():
 def design_run(tmp_path_factory):
     out = io.StringIO()
     figures = tmp_path_factory.mktemp("design")
-    result = cli.design(["--out", str(figures)], out=out)
+    result = cli.run(["design", "--out", str(figures)], out=out)
     return result, out.getvalue(), figures
 
 
@@ -322,7 +322,9 @@ def test_design_command_reports_its_numbers(design_run):
     """`rolljax design` prints the steps, wall time, final orientation error, spin ratio and closure error
     it returns, with a progress bar, and writes the figure."""
     result, text, figures = design_run
-    assert "\r  fit [" in text and "#" in text  # the progress line, redrawn in place
+    # the progress bar, in a log (not a terminal): one line per step, each step once, no redrawing
+    progress = [int(m) for m in re.findall(r"^  fit \[[#.]{30}\] step +(\d+)  orientation error ", text, flags=re.M)]
+    assert "\r" not in text and progress == list(range(1, result["steps"] + 1)), progress
 
     def number(label):
         m = re.search(label + r"\s+([-+0-9.e]+)", text)
@@ -360,9 +362,10 @@ def test_net_rotation_gradient_matches_finite_differences():
     `roll_along` (the plate-ball loss of `rolljax design`) against central differences along a random
     direction, relative 1e-5, at random control points; and the loss itself against orientation_error."""
     rng = np.random.default_rng(7)
-    interior = jnp.asarray(cli._initial_loop() + 0.2 * rng.standard_normal((6, 2)))
+    problem = examples.plate_ball()
+    interior = problem.start + 0.2 * jnp.asarray(rng.standard_normal((6, 2)))
     direction = jnp.asarray(rng.standard_normal((6, 2)))
-    value_and_grad = jax.jit(jax.value_and_grad(cli._reorientation_loss))  # one compilation for all
+    value_and_grad = jax.jit(jax.value_and_grad(problem.loss))  # one compilation for all
     _, g = value_and_grad(interior)
     h = 1e-5
     fd = (value_and_grad(interior + h * direction)[0] - value_and_grad(interior - h * direction)[0]) / (2 * h)
