@@ -1,20 +1,22 @@
-r"""Minimise a loss over a parameter pytree, in jitted chunks of steps.
+r"""Minimise a loss over a parameter pytree: one compiled loop, under ``jit`` and ``vmap`` too.
 
 ``fit(loss, params)`` runs L-BFGS with a backtracking (Armijo) line search: by
 default rolljax's own loop (``rolljax/_lbfgs.py``: optax's algorithm, see
 :func:`default_optimizer`, with the loss traced and compiled once instead of twice,
 and two safeguards), which converges to float64 precision on the smooth
 least-squares problems of contact-path design; or any optax optimizer passed as
-``optimizer``, whose steps run inside ``jax.lax.scan``.  Either way the steps run
-in chunks of ``chunk``; between chunks, Python checks the
-loss and gradient for non-finite values (and raises rather than return NaN
-parameters), stops on convergence, and calls the optional progress ``callback``.
+``optimizer``, one ``update`` per iteration.  Either way the whole fit is one
+``jax.lax.while_loop`` that ends on convergence, on the step budget or on a
+non-finite loss or gradient, in one jitted function: ``fit`` works inside
+``jax.jit``, and ``jax.vmap`` of it runs a batch of fits (several starts, or
+several targets closed over by the loss) as one program.
 
 Convergence: the global l2 norm of the gradient is at most ``tol``.
 """
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Callable, NamedTuple
 
 import jax
@@ -23,7 +25,21 @@ import numpy as np
 import optax
 
 from . import _checks
-from ._lbfgs import DECREASE, INCREASE, MAX_BACKTRACKING, MAX_RATE, MEMORY, SLOPE_RTOL, lbfgs_chunks
+from ._lbfgs import (
+    CONVERGED,
+    DECREASE,
+    INCREASE,
+    MAX_BACKTRACKING,
+    MAX_RATE,
+    MAX_STEPS,
+    MEMORY,
+    NON_FINITE,
+    SLOPE_RTOL,
+    STALLED,
+    Outcome,
+    lbfgs_fit,
+    stop_status,
+)
 
 Array = jax.Array
 PyTree = Any
@@ -32,19 +48,38 @@ PyTree = Any
 class FitResult(NamedTuple):
     """What :func:`fit` returns.
 
+    Eagerly (``params`` and everything ``loss`` closes over are concrete), ``steps`` and ``status``
+    are Python ints, ``converged`` a bool and ``grad_norm`` a float, and ``losses`` has
+    ``steps + 1`` entries.  Under a transformation (``jit``, ``vmap``) every field is an array:
+    ``losses`` has the static length ``fit(..., steps=S)``'s ``S + 1``, NaN after entry ``steps``;
+    under ``vmap`` each field has the batch axis first.
+
     Attributes:
         params: the fitted parameters (same pytree structure as the input).
-        losses: ``(steps + 1,)``, the loss before each step, the last entry after the last step.
+        losses: the loss after each step: ``losses[0]`` at the start, ``losses[steps]`` at ``params``
+            (with ``NON_FINITE``: the value that was not finite, at ``params`` or at the last trial
+            of a line search from them).
         steps: the number of optimizer steps taken.
-        converged: whether the gradient norm reached ``tol``.
+        converged: whether the gradient norm reached ``tol`` (``status == FitResult.CONVERGED``).
         grad_norm: the final gradient's global l2 norm.
+        status: how the fit ended: ``FitResult.CONVERGED`` (0), ``MAX_STEPS`` (1: the step
+            budget is spent), ``STALLED`` (2: a line search from an empty L-BFGS memory failed;
+            default optimizer only) or ``NON_FINITE`` (3: the loss, its gradient or the
+            gradient's norm is not finite).  ``NON_FINITE`` is returned only under a
+            transformation; eagerly ``fit`` raises ``FloatingPointError`` instead.
     """
 
     params: PyTree
     losses: Array
-    steps: int
-    converged: bool
-    grad_norm: float
+    steps: int | Array
+    converged: bool | Array
+    grad_norm: float | Array
+    status: int | Array
+
+    CONVERGED = CONVERGED
+    MAX_STEPS = MAX_STEPS
+    STALLED = STALLED
+    NON_FINITE = NON_FINITE
 
 
 def _tree_finite(tree: PyTree) -> Array:
@@ -53,13 +88,17 @@ def _tree_finite(tree: PyTree) -> Array:
 
 
 def _tree_norm(tree: PyTree) -> Array:
-    return jnp.sqrt(sum(jnp.sum(jnp.square(x)) for x in jax.tree.leaves(tree)))
+    """The global l2 norm of the leaves, without overflow (as ``rolljax._lbfgs.norm``)."""
+    leaves = jax.tree.leaves(tree)
+    m = functools.reduce(jnp.maximum, [jnp.max(jnp.abs(x)) for x in leaves])
+    scaled = m * jnp.sqrt(sum(jnp.sum(jnp.square(x / jnp.where(m > 0.0, m, 1.0))) for x in leaves))
+    return jnp.where((m > 0.0) & jnp.isfinite(m), scaled, m)
 
 
 def _strongly_typed(tree: PyTree) -> PyTree:
     """``tree`` with strongly typed array leaves: a Python float, or the scalars of
-    ``optax.lbfgs().init``, are weakly typed, what a jitted chunk returns is not, and the
-    chunk would compile twice (5-11 s more per fit measured on the design examples)."""
+    ``optax.lbfgs().init``, are weakly typed, and what the loop's body returns is not; the
+    loop's carry starts with the types the body gives it."""
     return jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.asarray(x).dtype), tree)
 
 
@@ -94,36 +133,50 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
         chunk: int = 10) -> FitResult:
     r"""Minimise ``loss(params)``: L-BFGS with a backtracking line search, or an optax optimizer.
 
+    The fit is one jitted ``jax.lax.while_loop`` (no Python control flow on traced values), so
+    ``fit`` works inside ``jax.jit`` and ``jax.vmap``: ``jax.vmap(lambda p0: fit(loss, p0).params)(starts)``
+    runs one fit per start (multi-start design) as one program, each lane giving what its eager
+    fit gives, to rounding (a lane that has stopped is frozen while the others go on).  Not differentiable
+    (reverse mode through ``while_loop`` is not defined).
+
     Args:
         loss: ``loss(params) -> ()``, a pure JAX function of the parameter pytree
             (it is jitted and differentiated with ``jax.value_and_grad``).
-        params: the starting parameters, a pytree of float arrays.
+        params: the starting parameters, a pytree of float arrays (concrete or traced).
         optimizer: an optax optimizer; default ``None``: L-BFGS with a backtracking
             line search, the algorithm of :func:`default_optimizer` in rolljax's own loop
             (one compilation of the loss).  Optimizers that use the loss value (line searches)
             get ``value``, ``grad`` and ``value_fn`` passed to ``update``.
-        steps: the maximum number of optimizer steps.
+        steps: the maximum number of optimizer steps (static).
         tol: stop when the gradient's global l2 norm is at most ``tol``.
-        callback: optional ``callback(step, loss, params)``, called after every
-            ``chunk`` steps (for a progress bar or logging) with the steps taken so far,
-            the last loss recorded (before the chunk's last step; once the fit stops,
-            the final loss) and the current parameters.
-        chunk: steps per jitted chunk (static).
+        callback: optional ``callback(step, loss, params)``, called from inside the compiled loop
+            through ``jax.debug.callback`` after every ``chunk``-th step and when the fit stops,
+            with the steps taken so far, the loss at the current parameters and those parameters
+            (arrays).  It runs under ``jit`` too; under ``vmap`` it is called once per lane still
+            running (with that lane's values), in no particular order across lanes.
+        chunk: the callback's period in steps (static; it does not change the computation).
 
     Returns:
-        :class:`FitResult` ``(params, losses, steps, converged, grad_norm)``.
+        :class:`FitResult` ``(params, losses, steps, converged, grad_norm, status)``: Python
+        numbers eagerly, arrays under a transformation (see :class:`FitResult`).
 
     Raises:
-        ValueError: if ``loss`` does not return a scalar, or ``params`` contain
+        ValueError: if ``loss`` does not return a scalar, or concrete ``params`` contain
             non-finite values.
-        FloatingPointError: if the loss or its gradient becomes non-finite during
-            the run (the message gives the step).
+        FloatingPointError: eagerly, if the loss, its gradient or the gradient's norm becomes
+            non-finite during the run (the message gives the step).  Under a transformation
+            nothing can be raised: the fit stops there with ``status == FitResult.NON_FINITE``
+            and ``converged`` False; ``losses[steps]`` is the offending loss value.
 
     Example:
-        >>> import jax.numpy as jnp, rolljax
-        >>> res = rolljax.fit(lambda p: jnp.sum((p - jnp.array([1.0, -2.0])) ** 2), jnp.zeros(2))
+        >>> import jax, jax.numpy as jnp, rolljax
+        >>> loss = lambda p: jnp.sum((p - jnp.array([1.0, -2.0])) ** 2)
+        >>> res = rolljax.fit(loss, jnp.zeros(2))
         >>> [round(float(x), 4) for x in res.params], res.converged
         ([1.0, -2.0], True)
+        >>> batch = jax.vmap(lambda p0: rolljax.fit(loss, p0))(jnp.array([[0.0, 0.0], [3.0, 1.0]]))
+        >>> batch.params.shape, [bool(c) for c in batch.converged]
+        ((2, 2), [True, True])
     """
     _checks.check_callable(loss, "loss")
     leaves = jax.tree.leaves(params)
@@ -132,91 +185,95 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
     for leaf in leaves:
         if not jnp.issubdtype(jnp.asarray(leaf).dtype, jnp.floating):
             raise TypeError(f"`params` must be floating-point arrays, got dtype {jnp.asarray(leaf).dtype}.")
+    if callback is not None:
+        _checks.check_callable(callback, "callback")
     params = _strongly_typed(params)
-    if not bool(_tree_finite(params)):
+    if _checks.is_concrete(params) and not bool(_tree_finite(params)):
         raise ValueError("`params` contain non-finite values (NaN or inf); start from finite parameters.")
-    out = jax.eval_shape(loss, params)
+    shapes = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), params)
+    out = jax.eval_shape(loss, shapes)
     if not hasattr(out, "shape") or out.shape != ():
         raise ValueError(f"`loss` must return a scalar, got {getattr(out, 'shape', type(out).__name__)}.")
-    _checks.static_int(steps, "steps")
-    _checks.static_int(chunk, "chunk")
+    steps = _checks.static_int(steps, "steps")
+    chunk = _checks.static_int(chunk, "chunk")
     v_dtype = jnp.result_type(out.dtype, float)  # the dtypes of the recorded loss and gradient norm
-    g_dtype = jax.eval_shape(_tree_norm, params).dtype
+    g_dtype = jax.eval_shape(_tree_norm, shapes).dtype
+    report = None if callback is None else _reporter(callback, chunk)
     if optimizer is None:
-        run_chunk, carry = lbfgs_chunks(loss, params, tol, chunk, v_dtype, g_dtype)
+        run = lbfgs_fit(loss, tol, steps, v_dtype, g_dtype, report)
     else:
-        run_chunk, carry = _optax_chunks(loss, params, optimizer, tol, chunk, v_dtype, g_dtype)
-
-    losses: list[float] = []
-    taken = 0
-    final = gnorm = None
-    while final is None:
-        # with nothing left to do (remaining = 0) the chunk only evaluates the loss and
-        # gradient at the current parameters: the same compiled function, no extra compile
-        carry, (vs, gs, finite, stopped) = run_chunk(carry, steps - taken)
-        params = carry[0]
-        vs, gs, finite, stopped = (np.asarray(x) for x in (vs, gs, finite, stopped))
-        active = int(np.argmax(stopped)) if stopped.any() else chunk  # updates applied in this chunk
-        if not finite[: active + 1].all():
-            k = int(np.argmax(~finite))
-            raise FloatingPointError(
-                f"fit stopped at step {taken + k}: the loss or its gradient is not finite "
-                f"(loss = {float(vs[k])!r}); the parameters before that step were finite."
-            )
-        losses.extend(float(v) for v in vs[:active])
-        taken += active
-        if stopped.any():
-            final, gnorm = float(vs[active]), float(gs[active])
-        if callback is not None:
-            callback(taken, float(vs[min(active, chunk - 1)]), params)
-    history = jnp.asarray(np.array(losses + [final]))
-    return FitResult(params, history, taken, bool(gnorm <= tol), gnorm)
+        run = _optax_fit(loss, optimizer, tol, steps, v_dtype, g_dtype, report)
+    outcome = jax.jit(run)(params)
+    if not _checks.is_concrete(outcome):  # under jit or vmap (of params, or of what loss closes over)
+        return FitResult(outcome.params, outcome.losses, outcome.steps, outcome.status == CONVERGED,
+                         outcome.grad_norm, outcome.status)
+    if callback is not None:
+        jax.effects_barrier()  # every callback has run when fit returns
+    taken, status = int(outcome.steps), int(outcome.status)
+    losses = np.asarray(outcome.losses)
+    gnorm = float(outcome.grad_norm)
+    if status == NON_FINITE:
+        where = "the starting parameters" if taken == 0 else "the parameters before that step"
+        raise FloatingPointError(
+            f"fit stopped at step {taken}: the loss or its gradient is not finite "
+            f"(loss = {float(losses[taken])!r}, gradient norm = {gnorm!r}); {where} were finite."
+        )
+    return FitResult(outcome.params, jnp.asarray(losses[: taken + 1]), taken, status == CONVERGED, gnorm, status)
 
 
-def _optax_chunks(loss, params, optimizer, tol, chunk, v_dtype, g_dtype):
-    """A user's optax optimizer: one ``optimizer.update`` per step, in a ``scan`` of ``chunk`` steps.
+def _reporter(callback: Callable[[int, float, PyTree], None], chunk: int) -> Callable:
+    """The loops' ``report(stepped, stopped, steps, value, params)`` hook: ``callback`` through
+    ``jax.debug.callback`` after every ``chunk``-th step and at the stop.  Whether to call is decided in
+    a ``cond`` and again on the host: under ``vmap`` the ``cond`` runs both branches for every lane."""
 
-    Returns ``(run_chunk, carry)``: ``run_chunk(carry, remaining) -> (carry, records)`` with
-    ``carry = (params, optimizer state)`` and records ``(losses, gradient norms, finite, stopped)``
-    of length ``chunk``, for the steps before which they were taken.
+    def host(call, step, value, params):
+        if bool(call):
+            callback(int(step), float(value), params)
+
+    def report(stepped, stopped, step, value, params):
+        call = (stepped & (step % chunk == 0)) | stopped
+        jax.lax.cond(call, lambda: jax.debug.callback(host, call, step, value, params), lambda: None)
+
+    return report
+
+
+def _optax_fit(loss, optimizer, tol, budget, v_dtype, g_dtype, report) -> Callable[[PyTree], Outcome]:
+    """A user's optax optimizer as a pure function ``run(params) -> Outcome``: a ``while_loop`` with one
+    ``optimizer.update`` per iteration.  Iteration ``k`` evaluates the loss and gradient at the
+    parameters after ``k`` steps, records them, and stops there (no update) or makes step ``k + 1``.
     """
     value_and_grad = optax.value_and_grad_from_state(loss)
 
-    state = _strongly_typed(optimizer.init(params))
-    try:  # an optimizer with a line search keeps the last value and gradient in its state
-        uses_state = optax.tree.get(state, "value") is not None and optax.tree.get(state, "grad") is not None
-    except KeyError:  # found more than once: do not guess which
-        uses_state = False
-    if not uses_state:
-        value_and_grad = jax.value_and_grad(loss)
+    def run(params: PyTree) -> Outcome:
+        state = _strongly_typed(optimizer.init(params))
+        try:  # an optimizer with a line search keeps the last value and gradient in its state
+            uses_state = optax.tree.get(state, "value") is not None and optax.tree.get(state, "grad") is not None
+        except KeyError:  # found more than once: do not guess which
+            uses_state = False
 
-    def one_step(carry, index):
-        p, s, done, remaining = carry
-
-        def step(_):
-            v, g = value_and_grad(p, state=s) if uses_state else value_and_grad(p)
-            gnorm = _tree_norm(g)
-            finite = jnp.isfinite(v) & _tree_finite(g)
-            stop = ~finite | (gnorm <= tol) | (index >= remaining)
+        def body(c):
+            p, s, k, was_done, losses, _, _ = c
+            v, g = value_and_grad(p, state=s) if uses_state else jax.value_and_grad(loss)(p)
+            v = jnp.asarray(v, v_dtype)
+            gnorm = _tree_norm(g).astype(g_dtype)
+            finite = jnp.isfinite(v) & _tree_finite(g) & jnp.isfinite(gnorm)
+            converged = gnorm <= tol
+            stop = ~finite | converged | (k >= budget)
+            if report is not None:
+                report(~was_done & (k > 0), ~was_done & stop, k, v, p)
 
             def update(_):
                 updates, s_new = optimizer.update(g, s, p, value=v, grad=g, value_fn=loss)
-                return optax.apply_updates(p, updates), s_new
+                return _strongly_typed(optax.apply_updates(p, updates)), s_new
 
-            # at the stopping step the loss and gradient are reported, no update is made
+            # at the stopping iteration the loss and gradient are recorded, no update is made
             p_new, s_new = jax.lax.cond(stop, lambda _: (p, s), update, None)
-            return (p_new, s_new, stop, remaining), (v.astype(v_dtype), gnorm.astype(g_dtype), finite, stop)
+            status = stop_status(finite, converged, jnp.array(False))
+            return p_new, s_new, jnp.where(stop, k, k + 1), stop, losses.at[k].set(v), gnorm, status
 
-        def idle(_):  # stopped earlier in this chunk: nothing is evaluated
-            nans = jnp.full((), jnp.nan, v_dtype), jnp.full((), jnp.nan, g_dtype)
-            return (p, s, done, remaining), (*nans, jnp.array(True), jnp.array(True))
+        start = (params, state, jnp.array(0), jnp.array(False), jnp.full((budget + 1,), jnp.nan, v_dtype),
+                 jnp.full((), jnp.nan, g_dtype), jnp.array(MAX_STEPS))
+        p, _, k, _, losses, gnorm, status = jax.lax.while_loop(lambda c: ~c[3], body, start)
+        return Outcome(p, losses, k, gnorm, status)
 
-        return jax.lax.cond(done, idle, step, None)
-
-    @jax.jit
-    def run_chunk(carry, remaining):
-        p, s = carry
-        (p, s, _, _), records = jax.lax.scan(one_step, (p, s, jnp.array(False), remaining), jnp.arange(chunk))
-        return (p, s), records
-
-    return run_chunk, (params, state)
+    return run

@@ -247,18 +247,154 @@ def test_default_fit_stops_at_the_float64_floor_in_any_chunking():
     assert np.all(np.diff(np.asarray(res.losses)) < 0.0)  # a failed search is not a step: no repeated loss
 
 
+def _rosenbrock(p):
+    return 100.0 * (p[1] - p[0] ** 2) ** 2 + (1.0 - p[0]) ** 2
+
+
 def test_default_fit_safeguards_on_rosenbrock():
     """From (-1.2, 1), optax's L-BFGS with an Armijo-only search keeps a negative-curvature pair and
     stalls at a loss of 3.75 (measured with optax 0.2.9: 200 steps); the default path skips such pairs and restarts
     on a failed search, and reaches the minimum (1, 1)."""
-    def rosenbrock(p):
-        return 100.0 * (p[1] - p[0] ** 2) ** 2 + (1.0 - p[0]) ** 2
-
     seen = []
-    res = rolljax.fit(rosenbrock, jnp.array([-1.2, 1.0]), tol=1e-10, chunk=1, callback=lambda k, v, p: seen.append(k))
+    res = rolljax.fit(_rosenbrock, jnp.array([-1.2, 1.0]), tol=1e-10, chunk=1,
+                      callback=lambda k, v, p: seen.append((k, v, np.asarray(p))))
     assert res.converged and res.grad_norm <= 1e-10 and res.steps < 100, (res.steps, res.grad_norm)
     np.testing.assert_allclose(res.params, [1.0, 1.0], atol=1e-9)
-    assert seen == list(range(1, res.steps + 1)) + [res.steps]  # one callback per chunk of one step, then the last
+    # one callback per step (the last one is also the stop), with the loss at the parameters it is given
+    assert [k for k, _, _ in seen] == list(range(1, res.steps + 1))
+    for k, v, p in seen:
+        assert abs(v - (100.0 * (p[1] - p[0] ** 2) ** 2 + (1.0 - p[0]) ** 2)) <= 1e-13 * max(v, 1.0), (k, v, p)
+    np.testing.assert_array_equal([v for _, v, _ in seen], res.losses[1:])
     assert np.all(np.diff(np.asarray(res.losses)) <= 0.0)  # every accepted step decreases the loss
     with pytest.raises(FloatingPointError, match=r"fit stopped at step 0: the loss or its gradient is not finite"):
         rolljax.fit(lambda p: jnp.sum(jnp.sqrt(p - 5.0)), jnp.array([1.0, 2.0]))
+
+
+# ---- fit under jit and vmap (one while_loop); non-finite values ---------------------------------
+
+
+def _lane(batch, i):
+    return jax.tree.map(lambda x: x[i], batch)
+
+
+def _assert_lane_is_eager_fit(lane, eager, losses_rtol=1e-12):
+    """A lane of a vmapped fit against the eager fit from the same start: the same steps and status, the
+    parameters to 1e-12, the losses recorded to ``losses_rtol`` of the first, NaN after the last step."""
+    assert (int(lane.steps), int(lane.status), bool(lane.converged)) == (eager.steps, eager.status, eager.converged)
+    for a, b in zip(jax.tree.leaves(lane.params), jax.tree.leaves(eager.params)):
+        np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-12)
+    m = eager.steps + 1
+    np.testing.assert_allclose(lane.losses[:m], eager.losses, rtol=0.0, atol=losses_rtol * abs(float(eager.losses[0])))
+    assert np.all(np.isnan(np.asarray(lane.losses[m:])))
+
+
+def _callback_calls(fit_runs):
+    """Run ``fit_runs(callback)``; return it and the calls' ``(step, loss, p[0])``, sorted (lanes interleave)."""
+    calls = []
+    out = fit_runs(lambda k, v, p: calls.append((k, v, float(p[0]))))
+    jax.effects_barrier()
+    return out, sorted(calls)
+
+
+def test_fit_vmap_over_starts_equals_eager_fits_and_runs_under_jit():
+    """Rosenbrock from three starts with a budget of 20 steps: the lane at the minimum stops at once, the two
+    others when their budget is spent, after different numbers of line-search evaluations, so each stopped
+    lane stays frozen while another goes on.  Vmapped, each lane gives its eager fit, and the callback (every
+    3rd step and the stop) makes the eager fits' calls, none from a frozen lane.  jit of one fit gives the
+    eager fit; a loss that closes over a traced target fits under jit and vmap to it (the closed form)."""
+    starts = jnp.array([[-1.2, 1.0], [2.0, -1.0], [1.0, 1.0]])
+    batch, vmapped_calls = _callback_calls(lambda record: jax.vmap(
+        lambda p0: rolljax.fit(_rosenbrock, p0, steps=20, callback=record, chunk=3))(starts))
+    assert batch.params.shape == (3, 2) and batch.losses.shape == (3, 21) and batch.steps.shape == (3,)
+    eager, eager_calls = _callback_calls(lambda record: [
+        rolljax.fit(_rosenbrock, p0, steps=20, callback=record, chunk=3) for p0 in starts])
+    assert [(e.steps, e.status) for e in eager] == [(20, rolljax.FitResult.MAX_STEPS)] * 2 + [
+        (0, rolljax.FitResult.CONVERGED)]
+    for i, e in enumerate(eager):
+        _assert_lane_is_eager_fit(_lane(batch, i), e)
+    assert float(batch.losses[2, 0]) == 0.0 and np.array_equal(batch.params[2], starts[2])  # untouched
+    expected = sorted([(k, float(e.losses[k])) for e in eager for k in range(3, e.steps + 1, 3)]
+                      + [(e.steps, float(e.losses[-1])) for e in eager])
+    assert [(k, v) for k, v, _ in eager_calls] == expected  # the loss after that step, every 3rd step and the stop
+    for (k, v, p), (ek, ev, ep) in zip(vmapped_calls, eager_calls, strict=True):
+        assert k == ek and abs(v - ev) <= 1e-12 * abs(ev) and abs(p - ep) <= 1e-12, ((k, v, p), (ek, ev, ep))
+    # a lane frozen where the loss still falls along its last direction: (x - 100)^2 and a budget of one step,
+    # from 0 (a unit steepest step, accepted at once: x = 1) and from 99.9 (0.2 overshoots, 0.8 x 0.2 is
+    # accepted: x = 100.06, one evaluation later); the first lane's next trial (x = 1.8) is no step and no call
+    one_step, calls = _callback_calls(lambda record: jax.vmap(lambda p0: rolljax.fit(
+        lambda p: jnp.sum((p - 100.0) ** 2), p0, steps=1, callback=record, chunk=1))(jnp.array([[0.0], [99.9]])))
+    np.testing.assert_allclose(one_step.params[:, 0], [1.0, 100.06], rtol=1e-15)
+    assert [k for k, _, _ in calls] == [1, 1]
+    np.testing.assert_allclose([(v, p) for _, v, p in calls], [(0.06**2, 100.06), (99.0**2, 1.0)], rtol=1e-12)
+    np.testing.assert_allclose(jax.jit(lambda p0: rolljax.fit(_rosenbrock, p0, steps=20).params)(starts[0]),
+                               eager[0].params, rtol=0.0, atol=1e-12)
+    targets = jnp.array([[0.5, -1.0], [3.0, 2.0]])
+    closed = jax.jit(jax.vmap(lambda t: rolljax.fit(lambda p: jnp.sum((p - t) ** 2 * jnp.array([1.0, 10.0])),
+                                                    jnp.zeros(2))))(targets)
+    np.testing.assert_allclose(closed.params, targets, rtol=0.0, atol=1e-12)
+    assert np.all(np.asarray(closed.converged)) and np.all(np.asarray(closed.grad_norm) <= 1e-10)
+
+
+def test_fit_vmap_of_a_pytree_loss_default_and_optax():
+    """The strictly convex pytree loss from two starts (different numbers of steps to convergence), vmapped,
+    with the default optimizer and with optax's L-BFGS (whose line search is a while_loop of its own):
+    each lane gives the eager fit."""
+    starts = {"w": jnp.array([[0.0] * 4, [2.0, -1.0, 0.5, 3.0]]), "b": jnp.array([[1.0, -2.0], [0.3, 0.1]]),
+              "c": jnp.array([0.5, -4.0])}
+    for optimizer, losses_rtol in ((None, 1e-12), (optax.lbfgs(), 1e-10)):
+        def fit_one(p0, optimizer=optimizer):
+            return rolljax.fit(_convex, p0, optimizer=optimizer, tol=1e-7)
+
+        batch = jax.vmap(fit_one)(starts)
+        eager = [fit_one(_lane(starts, i)) for i in range(2)]
+        assert eager[0].steps != eager[1].steps and all(e.converged for e in eager), [e.steps for e in eager]
+        for i, e in enumerate(eager):
+            _assert_lane_is_eager_fit(_lane(batch, i), e, losses_rtol)
+
+
+def _hill(p):
+    """A local minimum near 0, a hill at x = 1.18 and past it a fall to -inf (exp overflows at x = 144)."""
+    return jnp.sum(p**2 - jnp.exp(5.0 * (p - 2.0)))
+
+
+def _kink(p):
+    """Finite everywhere; its gradient is NaN where p[0] < 2 (sqrt'(0) = inf times max's derivative 0)."""
+    return jnp.sum(p**2) + jnp.sqrt(jnp.maximum(p[0] - 2.0, 0.0))
+
+
+def _step_named(excinfo) -> int:
+    return int(str(excinfo.value).split("fit stopped at step ")[1].split(":")[0])
+
+
+def test_fit_on_non_finite_values_raises_eagerly_and_reports_under_transformations():
+    """A loss unbounded below (the gradient's norm overflows float64 on the way, ~x = 72, and the
+    steps go on) and a gradient that turns NaN where the loss is finite: eagerly FloatingPointError at
+    the step where it happens; under vmap / jit status NON_FINITE at that same step, with the value
+    recorded, while the other lane converges as its eager fit does."""
+    with pytest.raises(FloatingPointError, match=r"fit stopped at step \d+: .*\(loss = -inf, gradient norm = inf\)") \
+            as excinfo:
+        rolljax.fit(_hill, jnp.array([3.0]))
+    falls = _step_named(excinfo)
+    assert falls > 100  # one unit step at a time (no curvature pair is kept): past x = 144
+    converges = rolljax.fit(_hill, jnp.array([0.5]))
+    batch = jax.vmap(lambda p0: rolljax.fit(_hill, p0))(jnp.array([[0.5], [3.0]]))
+    _assert_lane_is_eager_fit(_lane(batch, 0), converges)
+    assert [int(s) for s in batch.status] == [rolljax.FitResult.CONVERGED, rolljax.FitResult.NON_FINITE]
+    assert not bool(batch.converged[1]) and int(batch.steps[1]) == falls
+    assert float(batch.losses[1, falls]) == -np.inf and np.all(np.isfinite(np.asarray(batch.losses[1, :falls])))
+    assert float(_hill(batch.params[1])) == -np.inf  # checked apart from fit: exp(5 (x - 2)) overflows there
+    assert 5.0 * (float(batch.params[1, 0]) - 2.0) > np.log(np.finfo(float).max)
+
+    nan_gradient = r"\(loss = [0-9.]+, gradient norm = nan\); the parameters before that step were finite"
+    with pytest.raises(FloatingPointError, match=nan_gradient) as excinfo:
+        rolljax.fit(_kink, jnp.array([3.0, 1.0]))
+    traced = jax.jit(lambda p0: rolljax.fit(_kink, p0))
+    res = traced(jnp.array([3.0, 1.0]))
+    k = int(res.steps)
+    assert k == _step_named(excinfo) > 0 and int(res.status) == rolljax.FitResult.NON_FINITE and not bool(res.converged)
+    assert np.isfinite(float(res.losses[k])) and np.isnan(float(res.grad_norm))
+    assert float(res.params[0]) < 2.0 and np.isnan(float(jax.grad(_kink)(res.params)[0]))  # checked apart from fit
+    np.testing.assert_allclose(res.losses[k], _kink(res.params), rtol=1e-15)
+    # a start that is not finite is not checked under jit (it cannot be): it is reported at step 0
+    bad = traced(jnp.array([jnp.nan, 1.0]))
+    assert (int(bad.steps), int(bad.status)) == (0, rolljax.FitResult.NON_FINITE) and np.isnan(float(bad.losses[0]))
