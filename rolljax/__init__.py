@@ -13,6 +13,7 @@ from . import examples as examples
 from . import losses as losses
 from . import paths as paths
 from . import surfaces as surfaces
+from ._ambient import Motion as Motion
 from ._arclength import arc_length as arc_length
 from ._arclength import arc_length_inverse as arc_length_inverse
 from ._arclength import paired_states as paired_states
@@ -27,6 +28,7 @@ from ._contact import kinematics as kinematics
 from ._contact import moving_pose as moving_pose
 from ._contact import point_velocity as point_velocity
 from ._contact import roll_and_spin as roll_and_spin
+from ._contact_geometry import AmbientContact as AmbientContact
 from ._contact_geometry import ContactPoint as ContactPoint
 from ._contact_geometry import RelativeCurvature as RelativeCurvature
 from ._contact_geometry import contact_angle as contact_angle
@@ -54,6 +56,7 @@ from ._motion import rolling_errors as rolling_errors
 from ._partner import hermite_path as hermite_path
 from ._partner import partner_curve as partner_curve
 from ._partner import partner_rates as partner_rates
+from ._surface import ImplicitSurface as ImplicitSurface
 from ._taylor import MotionDerivatives as MotionDerivatives
 from ._taylor import motion_derivatives as motion_derivatives
 from ._taylor import point_derivatives as point_derivatives

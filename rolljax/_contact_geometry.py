@@ -29,17 +29,25 @@ cup of its own radius).
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple
+import functools
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
-from ._vector import cross, dot, norm, unit
+from ._surface import LocalGeometry, Surface, check_surface, coordinate_size, is_implicit, local_geometry, sym_eig2
+from ._vector import dot
 
 Array = jax.Array
-Surface = Callable[[Array], Array]
+_Local = LocalGeometry
+_local = local_geometry
+
+
+def _eigs(m: Array) -> tuple[Array, Array]:
+    lo, hi, _ = sym_eig2(m)
+    return lo, hi
 
 
 class ContactPoint(NamedTuple):
@@ -78,66 +86,6 @@ class RelativeCurvature(NamedTuple):
     rcond: Array
 
 
-# ----------------------------------------------------------------------------- local geometry
-
-
-class _Local(NamedTuple):
-    """First- and second-order geometry of a surface at one parameter point."""
-
-    point: Array  # (3,)
-    jac: Array  # (3, 2), [S_u, S_v]
-    frame: Array  # (3, 3), columns t1, t2, n
-    coords: Array  # (2, 2), column i = uv-coordinates of t_i
-    shape: Array  # (2, 2), shape operator in (t1, t2): kn(w) = <S w, w>
-    connection: Array  # (2,), turning rate of t1 about n = connection . d uv/dt
-    regular: Array  # bool, False where S_u x S_v degenerates
-
-
-def _local(surface: Surface, uv: Array, orientation: int, name: str) -> _Local:
-    r"""The contact frame, shape operator and connection of ``surface`` at ``uv``.
-
-    With :math:`E, F, G` the first and :math:`L, M, N` the second fundamental form,
-    :math:`t_1 = S_u/\sqrt E` and :math:`t_2 = n \times t_1 = x S_u + y S_v`, where
-    :math:`(x, y) = (t_2\cdot S_v)(-F, E)/(EG - F^2)`.  In the basis :math:`(t_1, t_2)`
-    the shape operator is :math:`[[L/E, (xL + yM)/\sqrt E], [\cdot, x^2L + 2xyM + y^2N]]`
-    and :math:`t_1` turns about :math:`n` at the rate
-    :math:`(S_{uu}\cdot t_2\,\dot u + S_{uv}\cdot t_2\,\dot v)/\sqrt E`.  Written with
-    3-vector dot products only (no small matmuls): it compiles about twice as fast.
-    """
-
-    def point(x: Array) -> Array:
-        return _checks.check_output_shape(surface(x), (3,), name)
-
-    eu = jnp.array([1.0, 0.0], uv.dtype)
-    ev = jnp.array([0.0, 1.0], uv.dtype)
-
-    def partial(direction: Array) -> Callable[[Array], tuple[Array, Array]]:
-        return lambda x: jax.jvp(point, (x,), (direction,))
-
-    (p, su), (_, suu) = jax.jvp(partial(eu), (uv,), (eu,))
-    (_, sv), (_, svv) = jax.jvp(partial(ev), (uv,), (ev,))
-    _, (_, suv) = jax.jvp(partial(eu), (uv,), (ev,))
-    cr = cross(su, sv)
-    # same criterion as rolljax.surface_normal: |S_u x S_v| <= eps |S_u| |S_v|
-    singular = norm(cr) <= _checks.machine_eps(cr.dtype) * norm(su) * norm(sv)
-    n = orientation * unit(cr, singular)
-    t1 = unit(su, singular)
-    t2 = cross(n, t1)
-    root_e = jnp.where(singular, 1.0, norm(su))
-    e, f, g = dot(su, su), dot(su, sv), dot(sv, sv)
-    scale = dot(sv, t2) / jnp.where(singular, 1.0, e * g - f * f)
-    x, y = -f * scale, e * scale
-    ll, mm, nn = dot(suu, n), dot(suv, n), dot(svv, n)
-    a = ll / (root_e * root_e)
-    b = (x * ll + y * mm) / root_e
-    c = x * x * ll + 2.0 * x * y * mm + y * y * nn
-    shape = jnp.stack([jnp.stack([a, b]), jnp.stack([b, c])])
-    coords = jnp.stack([jnp.stack([1.0 / root_e, x]), jnp.stack([jnp.zeros_like(x), y])])
-    connection = jnp.stack([dot(suu, t2), dot(suv, t2)]) / root_e
-    frame = jnp.stack([t1, t2, n], axis=-1)
-    return _Local(p, jnp.stack([su, sv], axis=-1), frame, coords, shape, connection, ~singular)
-
-
 def _rot2(angle: Array) -> Array:
     c, s = jnp.cos(angle), jnp.sin(angle)
     return jnp.stack([jnp.stack([c, -s]), jnp.stack([s, c])])
@@ -156,24 +104,57 @@ def _dot2(a: Array, b: Array) -> Array:
     return a[0] * b[0] + a[1] * b[1]
 
 
-def _sym_eigs(m: Array) -> tuple[Array, Array]:
-    """Eigenvalues (mean - d, mean + d) of a symmetric 2x2 matrix, with a safe square root."""
-    mean = 0.5 * (m[0, 0] + m[1, 1])
-    sq = (0.5 * (m[0, 0] - m[1, 1])) ** 2 + (0.5 * (m[0, 1] + m[1, 0])) ** 2
-    zero = sq == 0
-    d = jnp.where(zero, 0.0, jnp.sqrt(jnp.where(zero, 1.0, sq)))
-    return mean - d, mean + d
+class AmbientContact(NamedTuple):
+    """A contact given by a point on each body and B's orientation, with no angle and no chart frame.
+
+    The start of a chart-free roll (:func:`rolljax.roll_forward` integrates these three in
+    ambient coordinates, so a ball can roll through any point).  B's translation follows,
+    ``T = p_A - R p_B``.  The normals must coincide, ``R n_B(p_B) = n_A(p_A)``.
+
+    Attributes:
+        point_fixed: the contact on A, in A's coordinates: ``(3,)`` on an
+            :class:`~rolljax.ImplicitSurface`; on a chart, its parameters ``uv`` ``(2,)``.
+        point_moving: the contact on B, in B's coordinates; ``(3,)`` or ``uv`` ``(2,)`` likewise.
+        rotation: ``(3, 3)``, B's orientation, ``x_A = rotation @ x_B + translation``.
+    """
+
+    point_fixed: Array
+    point_moving: Array
+    rotation: Array
+
+
+def _frame_rotation(ga: _Local, gb: _Local, rotation: Array) -> Array:
+    """``Q`` (2, 2): B's tangent frame carried into A's, ``R [t1_B t2_B] = [t1_A t2_A] Q``."""
+    return ga.frame[:, :2].T @ rotation @ gb.frame[:, :2]
+
+
+def _relative_q(ga: _Local, gb: _Local, q: Array) -> RelativeCurvature:
+    moving = q @ gb.shape @ q.T
+    k = moving - ga.shape
+    lo, hi = _eigs(k)
+    smallest = jnp.minimum(jnp.abs(lo), jnp.abs(hi))
+    scale = sum(jnp.maximum(jnp.abs(a), jnp.abs(b)) for a, b in (_eigs(ga.shape), _eigs(moving)))
+    rcond = jnp.where(scale > 0, smallest / jnp.where(scale > 0, scale, 1.0), 0.0)
+    return RelativeCurvature(k, ga.shape, moving, rcond)
 
 
 def _relative(ga: _Local, gb: _Local, angle: Array) -> RelativeCurvature:
-    q = _rot2(angle)
-    moving = q @ gb.shape @ q.T
-    k = moving - ga.shape
-    lo, hi = _sym_eigs(k)
-    smallest = jnp.minimum(jnp.abs(lo), jnp.abs(hi))
-    scale = sum(jnp.maximum(jnp.abs(a), jnp.abs(b)) for a, b in (_sym_eigs(ga.shape), _sym_eigs(moving)))
-    rcond = jnp.where(scale > 0, smallest / jnp.where(scale > 0, scale, 1.0), 0.0)
-    return RelativeCurvature(k, ga.shape, moving, rcond)
+    return _relative_q(ga, gb, _rot2(angle))
+
+
+def _contact_velocity(rel: RelativeCurvature, omega_frame: Array, slip_frame: Array) -> Array:
+    r"""The contact's velocity on A in A's tangent frame, from omega and the slip (docs/forward.md, (V)).
+
+    :math:`(S_B - S_A)\,v = \omega\times n + S_B\,s`, with ``omega_frame`` omega's components along
+    ``(t1, t2, n)`` (so :math:`\omega\times n = (\omega_2, -\omega_1)`) and ``slip_frame`` the slip's
+    tangential components.  NaN (by a safe ``where``) where the relative curvature is singular.
+    """
+    singular = _is_singular(rel)
+    (a, b), (_, c) = rel.matrix
+    r = jnp.stack([omega_frame[1], -omega_frame[0]]) + rel.moving @ slip_frame
+    det = jnp.where(singular, 1.0, a * c - b * b)
+    v = jnp.stack([c * r[0] - b * r[1], a * r[1] - b * r[0]]) / det
+    return jnp.where(singular, jnp.nan, v)  # safe where: no NaN reaches other lanes' gradients
 
 
 def _is_singular(rel: RelativeCurvature) -> Array:
@@ -182,8 +163,8 @@ def _is_singular(rel: RelativeCurvature) -> Array:
 
 def _check_surfaces(fixed_surface: Surface, moving_surface: Surface, fixed_orientation: int,
                     moving_orientation: int) -> tuple[int, int]:
-    _checks.check_callable(fixed_surface, "fixed_surface")
-    _checks.check_callable(moving_surface, "moving_surface")
+    check_surface(fixed_surface, "fixed_surface")
+    check_surface(moving_surface, "moving_surface")
     orientations = []
     for value, name in ((fixed_orientation, "fixed_orientation"), (moving_orientation, "moving_orientation")):
         if isinstance(value, bool) or value not in (1, -1):
@@ -192,8 +173,18 @@ def _check_surfaces(fixed_surface: Surface, moving_surface: Surface, fixed_orien
     return orientations[0], orientations[1]
 
 
+def _check_charts(fixed_surface: Surface, moving_surface: Surface, name: str) -> None:
+    for surface, which in ((fixed_surface, "fixed_surface"), (moving_surface, "moving_surface")):
+        if is_implicit(surface):
+            raise TypeError(
+                f"`{name}` is a rolljax.ContactPoint, whose angle is measured from a chart's S_u, but `{which}` is "
+                "a rolljax.ImplicitSurface: give the contact as rolljax.AmbientContact(point_fixed, point_moving, "
+                "rotation) instead."
+            )
+
+
 def _as_contact_point(contact: ContactPoint, name: str = "contact0") -> ContactPoint:
-    if not isinstance(contact, tuple) or len(contact) != 3:
+    if isinstance(contact, AmbientContact) or not isinstance(contact, tuple) or len(contact) != 3:
         raise TypeError(
             f"`{name}` must be a rolljax.ContactPoint(uv_fixed, uv_moving, angle), got {type(contact).__name__}."
         )
@@ -204,18 +195,37 @@ def _as_contact_point(contact: ContactPoint, name: str = "contact0") -> ContactP
     return ContactPoint(uv_a.astype(dtype), uv_b.astype(dtype), angle.astype(dtype))
 
 
-def _chart_message(name: str, uv: Array) -> str:
+def _as_ambient_contact(contact: AmbientContact, fixed_surface: Surface, moving_surface: Surface,
+                        name: str = "contact0") -> AmbientContact:
+    if not isinstance(contact, AmbientContact):
+        raise TypeError(
+            f"`{name}` must be a rolljax.AmbientContact(point_fixed, point_moving, rotation), "
+            f"got {type(contact).__name__}."
+        )
+    a = _checks.check_array_shape(contact.point_fixed, f"{name}.point_fixed", (coordinate_size(fixed_surface),))
+    b = _checks.check_array_shape(contact.point_moving, f"{name}.point_moving", (coordinate_size(moving_surface),))
+    r = _checks.check_array_shape(contact.rotation, f"{name}.rotation", (3, 3))
+    dtype = jnp.result_type(a, b, r)
+    return AmbientContact(a.astype(dtype), b.astype(dtype), r.astype(dtype))
+
+
+def _coordinates_text(surface: Surface, x: Array) -> str:
+    return f"{'x' if is_implicit(surface) else 'uv'} = {np.asarray(x)}"
+
+
+def _chart_message(name: str, uv: Array, where: str = "") -> str:
     return (
-        f"`{name}` is singular at uv = {np.asarray(uv)}: S_u x S_v vanishes (a singular point of the "
+        f"`{name}` is singular at uv = {np.asarray(uv)}{where}: S_u x S_v vanishes (a singular point of the "
         "parameterization, such as the pole of a sphere's latitude-longitude chart), so its normal and "
-        "contact frame are undefined. Reparameterize the surface or move the contact."
+        "contact frame are undefined. Move the contact, use another chart, or give the body as a "
+        "rolljax.ImplicitSurface (rolljax.surfaces.implicit_sphere, ...), which has no such points."
     )
 
 
 def _singular_message(rel: RelativeCurvature, where: str) -> str:
-    lo, hi = (float(x) for x in _sym_eigs(np.asarray(rel.matrix)))
-    fa = [float(x) for x in _sym_eigs(np.asarray(rel.fixed))]
-    fb = [float(x) for x in _sym_eigs(np.asarray(rel.moving))]
+    lo, hi = (float(x) for x in _eigs(np.asarray(rel.matrix)))
+    fa = [float(x) for x in _eigs(np.asarray(rel.fixed))]
+    fb = [float(x) for x in _eigs(np.asarray(rel.moving))]
     return (
         f"the relative curvature S_B - S_A is singular {where} (eigenvalues {lo:.3g} and {hi:.3g}; "
         f"principal curvatures of A {fa[0]:.3g}, {fa[1]:.3g} and of B {fb[0]:.3g}, {fb[1]:.3g}; "
@@ -225,17 +235,45 @@ def _singular_message(rel: RelativeCurvature, where: str) -> str:
     )
 
 
+def _check_regular(surface: Surface, g: _Local, x: Array, name: str) -> None:
+    if _checks.is_concrete(g.regular) and not bool(g.regular):
+        if is_implicit(surface):
+            raise ValueError(f"`{name}` is degenerate at x = {np.asarray(x)}: grad f vanishes, so the normal is "
+                             "undefined there.")
+        raise ValueError(_chart_message(name, x))
+
+
 def _geometry(fixed_surface: Surface, moving_surface: Surface, contact: ContactPoint, fixed_orientation: int,
               moving_orientation: int) -> tuple[ContactPoint, _Local, _Local]:
     oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+    _check_charts(fixed_surface, moving_surface, "contact")
     c = _as_contact_point(contact, "contact")
     ga = _local(fixed_surface, c.uv_fixed, oa, "fixed_surface")
     gb = _local(moving_surface, c.uv_moving, ob, "moving_surface")
-    if _checks.is_concrete(ga.regular, gb.regular):
-        for g, uv, name in ((ga, c.uv_fixed, "fixed_surface"), (gb, c.uv_moving, "moving_surface")):
-            if not bool(g.regular):
-                raise ValueError(_chart_message(name, uv))
+    _check_regular(fixed_surface, ga, c.uv_fixed, "fixed_surface")
+    _check_regular(moving_surface, gb, c.uv_moving, "moving_surface")
     return c, ga, gb
+
+
+def _ambient_geometry(fixed_surface: Surface, moving_surface: Surface, contact: AmbientContact, oa: int, ob: int,
+                      name: str = "contact") -> tuple[AmbientContact, _Local, _Local]:
+    c = _as_ambient_contact(contact, fixed_surface, moving_surface, name)
+    ga = _local(fixed_surface, c.point_fixed, oa, "fixed_surface")
+    gb = _local(moving_surface, c.point_moving, ob, "moving_surface")
+    _check_regular(fixed_surface, ga, c.point_fixed, "fixed_surface")
+    _check_regular(moving_surface, gb, c.point_moving, "moving_surface")
+    return c, ga, gb
+
+
+def _any_geometry(fixed_surface: Surface, moving_surface: Surface, contact: ContactPoint | AmbientContact,
+                  fixed_orientation: int, moving_orientation: int) -> tuple[_Local, _Local, Array]:
+    """Both local geometries and ``Q`` (B's tangent frame in A's) for either kind of contact."""
+    if isinstance(contact, AmbientContact):
+        oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+        c, ga, gb = _ambient_geometry(fixed_surface, moving_surface, contact, oa, ob)
+        return ga, gb, _frame_rotation(ga, gb, c.rotation)
+    c, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
+    return ga, gb, _rot2(c.angle)
 
 
 def relative_curvature(fixed_surface: Surface, moving_surface: Surface, contact: ContactPoint, *,
@@ -250,12 +288,14 @@ def relative_curvature(fixed_surface: Surface, moving_surface: Surface, contact:
     can be checked under ``jit``.
 
     Args:
-        fixed_surface, moving_surface: ``surface(uv) -> (3,)``.
-        contact: a :class:`ContactPoint`.
+        fixed_surface, moving_surface: charts ``surface(uv) -> (3,)`` or :class:`~rolljax.ImplicitSurface`.
+        contact: a :class:`ContactPoint` (charts), or an :class:`AmbientContact` (either kind).
         fixed_orientation, moving_orientation: the normals' signs (see :func:`roll_forward`).
 
     Returns:
-        :class:`RelativeCurvature`.
+        :class:`RelativeCurvature`, in A's tangent frame (for a chart ``S_u/|S_u|``, ``n x S_u/|S_u|``;
+        for a level set, a tangent frame built from the normal alone); its eigenvalues and ``rcond`` do
+        not depend on that choice.
 
     Example:
         >>> import jax.numpy as jnp, rolljax
@@ -265,8 +305,33 @@ def relative_curvature(fixed_surface: Surface, moving_surface: Surface, contact:
         >>> [[round(float(x), 4) + 0.0 for x in row] for row in rel.matrix], round(float(rel.rcond), 4)
         ([[0.5, 0.0], [0.0, 0.5]], 1.0)
     """
-    c, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
-    return _relative(ga, gb, c.angle)
+    oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+    if isinstance(contact, AmbientContact):
+        c = _as_ambient_contact(contact, fixed_surface, moving_surface, "contact")
+        xa, xb = c.point_fixed, c.point_moving
+    else:
+        _check_charts(fixed_surface, moving_surface, "contact")
+        c = _as_contact_point(contact, "contact")
+        xa, xb = c.uv_fixed, c.uv_moving
+    rel, ga, gb = _checks.call_cached(_relative_jit, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c)
+    _check_regular(fixed_surface, ga, xa, "fixed_surface")
+    _check_regular(moving_surface, gb, xb, "moving_surface")
+    return rel
+
+
+# One dispatch for an eager call instead of op-by-op evaluation of the second derivatives.
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3))
+def _relative_jit(fixed_surface: Surface, moving_surface: Surface, oa: int, ob: int,
+                  contact: ContactPoint | AmbientContact) -> tuple[RelativeCurvature, _Local, _Local]:
+    if isinstance(contact, AmbientContact):
+        ga = _local(fixed_surface, contact.point_fixed, oa, "fixed_surface")
+        gb = _local(moving_surface, contact.point_moving, ob, "moving_surface")
+        q = _frame_rotation(ga, gb, contact.rotation)
+    else:
+        ga = _local(fixed_surface, contact.uv_fixed, oa, "fixed_surface")
+        gb = _local(moving_surface, contact.uv_moving, ob, "moving_surface")
+        q = _rot2(contact.angle)
+    return _relative_q(ga, gb, q), ga, gb
 
 
 def contact_pose(fixed_surface: Surface, moving_surface: Surface, contact: ContactPoint, *,
@@ -279,8 +344,10 @@ def contact_pose(fixed_surface: Surface, moving_surface: Surface, contact: Conta
     direction is A's turned by :math:`\psi` about the normal.
 
     Args:
-        fixed_surface, moving_surface: ``surface(uv) -> (3,)``, A in A's and B in B's coordinates.
-        contact: a :class:`ContactPoint`.
+        fixed_surface, moving_surface: charts ``surface(uv) -> (3,)`` or :class:`~rolljax.ImplicitSurface`,
+            A in A's and B in B's coordinates.
+        contact: a :class:`ContactPoint` (charts), or an :class:`AmbientContact` (either kind; its rotation
+            is returned as given and the translation is ``p_A - R p_B``).
         fixed_orientation, moving_orientation: the normals' signs (see :func:`roll_forward`).
 
     Returns:
@@ -294,6 +361,10 @@ def contact_pose(fixed_surface: Surface, moving_surface: Surface, contact: Conta
         >>> [round(float(x), 4) + 0.0 for x in translation]  # the ball's centre sits 1 above the contact, any angle
         [0.0, 0.0, 1.0]
     """
+    if isinstance(contact, AmbientContact):
+        oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+        c, ga, gb = _ambient_geometry(fixed_surface, moving_surface, contact, oa, ob)
+        return c.rotation, ga.point - c.rotation @ gb.point
     c, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
     return _pose(ga, gb, c.angle)
 

@@ -28,6 +28,7 @@ import jax
 import jax.numpy as jnp
 
 from . import _checks
+from ._surface import ImplicitSurface, is_implicit, local_geometry
 from ._vector import ccross, cdot, components, cunit, norm, stack, unit
 
 Array = jax.Array
@@ -73,16 +74,19 @@ def _surface_point(surface: Callable, uv: Array, name: str = "surface") -> Array
     return _checks.check_output_shape(surface(uv), (3,), name)
 
 
-def surface_normal(surface: Callable, uv: Array, orientation: int = 1) -> Array:
+def surface_normal(surface: Callable | ImplicitSurface, uv: Array, orientation: int = 1) -> Array:
     """``orientation * normalize(S_u x S_v)`` at ``uv``; NaN where the parameterization is singular.
+
+    For a :class:`~rolljax.ImplicitSurface` ``uv`` is the point ``(3,)`` and the normal is
+    ``orientation * grad f / |grad f|`` (NaN where ``grad f`` vanishes).
 
     Singular means ``|S_u x S_v| <= eps |S_u| |S_v|`` (machine epsilon of the
     dtype): a vanishing partial derivative, as at the pole of a sphere's
     latitude-longitude chart, or parallel partials.
 
     Args:
-        surface: ``surface(uv) -> (3,)``.
-        uv: parameter point, shape ``(2,)``.
+        surface: a chart ``surface(uv) -> (3,)`` or a :class:`~rolljax.ImplicitSurface`.
+        uv: parameter point, shape ``(2,)``; for an implicit surface the point, ``(3,)``.
         orientation: ``+1`` or ``-1``, the sign of the normal.
 
     Returns:
@@ -95,6 +99,10 @@ def surface_normal(surface: Callable, uv: Array, orientation: int = 1) -> Array:
         >>> bool(jnp.allclose(n, sphere(uv), atol=1e-6)), bool(jnp.allclose(rolljax.surface_normal(sphere, uv, -1), -n))
         (True, True)
     """
+    if is_implicit(surface):
+        x = _checks.check_array_shape(uv, "uv", (3,))
+        orientation = _checks.check_orientation(orientation)
+        return local_geometry(surface, x, orientation, "surface").frame[:, 2]
     uv = _checks.check_array_shape(uv, "uv", (2,))
 
     def point(x: Array) -> Array:

@@ -50,11 +50,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
+from ._ambient import Motion, roll_ambient
 from ._contact_geometry import (
+    AmbientContact,
     ContactPoint,
     Surface,
     _as_contact_point,
     _check_surfaces,
+    _contact_velocity,
     _dot2,
     _geometry,
     _is_singular,
@@ -65,13 +68,15 @@ from ._contact_geometry import (
     _rot2,
     _singular_message,
 )
+from ._drive import OMEGA_COORDINATES, check_steps, raise_if_chart_singular, regular_samples, time_function
+from ._integrate import integrate
+from ._surface import is_implicit
 from ._vector import norm
 
 Array = jax.Array
 Omega = Union[Array, Callable[[Array], Array]]
 Spin = Union[float, Array, Callable[[Array], Array]]
 
-_OMEGA_COORDINATES = ("fixed", "contact")
 
 
 class ForwardTrajectory(NamedTuple):
@@ -96,6 +101,15 @@ class ForwardTrajectory(NamedTuple):
         rcond: ``(n,)``, how far the relative curvature ``S_B - S_A`` is from
             singular (see :class:`RelativeCurvature`); :func:`roll_forward` needs
             it above 1e-10 (float64).
+        point_fixed: ``(n, 3)``, the contact point on A, in A's coordinates.
+        point_moving: ``(n, 3)``, the contact point on B, in B's coordinates.
+        normal: ``(n, 3)``, the common unit normal (out of A, into B), in A's coordinates.
+        slip: ``(n, 3)``, the slip velocity (B's material point at the contact relative to A,
+            A's coordinates); zero for rolling without slip.
+        regular: ``(n,)`` bool, False from the first sample at which a chart became singular:
+            its Jacobian ``[S_u, S_v]`` lost rank (``sigma_min / sigma_max <= sqrt(eps)``, a
+            contact at a pole) or the normal reversed between two samples (a motion that stepped
+            over a pole); eager calls raise there instead.
     """
 
     time: Array
@@ -112,6 +126,11 @@ class ForwardTrajectory(NamedTuple):
     uv_moving_rate: Array
     angle_rate: Array
     rcond: Array
+    point_fixed: Array
+    point_moving: Array
+    normal: Array
+    slip: Array
+    regular: Array
 
 
 # ----------------------------------------------------------------------------- rates of the state
@@ -124,31 +143,30 @@ class _Rates(NamedTuple):
     omega: Array  # (3,), A's coordinates
     velocity: Array  # (3,), A's coordinates
     rcond: Array  # (), of the relative curvature
+    slip: Array  # (3,), A's coordinates
 
 
-def _transport(ga: _Local, gb: _Local, angle: Array, v: Array, d_uv_fixed: Array, spin: Array) -> tuple[Array, Array]:
-    """B's parameter rates and the angle rate, from the contact velocity ``v`` in A's frame.
+def _transport(ga: _Local, gb: _Local, angle: Array, v_moving: Array, d_uv_fixed: Array,
+               spin: Array) -> tuple[Array, Array]:
+    """B's parameter rates and the angle rate, from B's contact velocity ``v_moving`` in A's frame.
 
-    No slip: B's contact moves with ``R^T v``, whose components in B's frame are
-    ``Rz(psi)^T v``.  Spin: ``psi' = omega_z + kappa_B - kappa_A``.
+    B's contact moves with ``R^T (v - s)`` (``s`` the slip; ``v - s`` without slip), whose
+    components in B's frame are ``Rz(psi)^T (v - s)``.  Spin: ``psi' = omega_z + kappa_B - kappa_A``.
     """
-    d_uv_moving = gb.coords @ (_rot2(angle).T @ v)
+    d_uv_moving = gb.coords @ (_rot2(angle).T @ v_moving)
     d_angle = spin + _dot2(gb.connection, d_uv_moving) - _dot2(ga.connection, d_uv_fixed)
     return d_uv_moving, d_angle
 
 
-def _forward_rates(ga: _Local, gb: _Local, angle: Array, omega_frame: Array) -> _Rates:
-    """Rates for a given omega, components ``omega_frame`` along A's contact frame."""
+def _forward_rates(ga: _Local, gb: _Local, angle: Array, omega_frame: Array, slip_frame: Array) -> _Rates:
+    """Rates for a given omega and slip, their components along A's contact frame."""
     rel = _relative(ga, gb, angle)
-    singular = _is_singular(rel)
-    (a, b), (_, c) = rel.matrix
-    r1, r2 = omega_frame[1], -omega_frame[0]  # omega x n in (t1, t2)
-    det = jnp.where(singular, 1.0, a * c - b * b)
-    v = jnp.stack([c * r1 - b * r2, a * r2 - b * r1]) / det
-    v = jnp.where(singular, jnp.nan, v)  # safe where: no NaN reaches other lanes' gradients
+    v = _contact_velocity(rel, omega_frame, slip_frame)
     d_uv_fixed = ga.coords @ v
-    d_uv_moving, d_angle = _transport(ga, gb, angle, v, d_uv_fixed, omega_frame[2])
-    return _Rates(d_uv_fixed, d_uv_moving, d_angle, ga.frame @ omega_frame, ga.frame[:, :2] @ v, rel.rcond)
+    d_uv_moving, d_angle = _transport(ga, gb, angle, v - slip_frame, d_uv_fixed, omega_frame[2])
+    tangent = ga.frame[:, :2]
+    return _Rates(d_uv_fixed, d_uv_moving, d_angle, ga.frame @ omega_frame, tangent @ v, rel.rcond,
+                  tangent @ slip_frame)
 
 
 def _along_rates(ga: _Local, gb: _Local, angle: Array, d_uv_fixed: Array, spin: Array) -> _Rates:
@@ -159,70 +177,12 @@ def _along_rates(ga: _Local, gb: _Local, angle: Array, d_uv_fixed: Array, spin: 
     r = rel.matrix @ v  # = omega_t x n, eq. (16)
     omega = ga.frame @ jnp.stack([-r[1], r[0], spin])
     d_uv_moving, d_angle = _transport(ga, gb, angle, v, d_uv_fixed, spin)
-    return _Rates(d_uv_fixed, d_uv_moving, d_angle, omega, velocity, rel.rcond)
+    return _Rates(d_uv_fixed, d_uv_moving, d_angle, omega, velocity, rel.rcond, jnp.zeros_like(velocity))
 
 
 def _as_rhs(rates: _Rates, with_fixed: bool) -> Array:
     parts = [rates.d_uv_fixed] if with_fixed else []
     return jnp.concatenate(parts + [rates.d_uv_moving, rates.d_angle[None]])
-
-
-# ----------------------------------------------------------------------------- integration
-
-
-def _integrate(evaluate: Callable, rhs: Callable, y0: Array, duration: Array, steps: int,
-               substeps: int) -> tuple[Array, Array, object]:
-    """Classical RK4 with fixed steps in ``lax.scan``; returns times, states and samples.
-
-    ``evaluate(t, y)`` returns a pytree of everything wanted at a point (rates,
-    geometry) and ``rhs(out)`` the state derivative from it.  The result is
-    ``(times (n,), states (n, dim), outs)`` with ``n = steps + 1`` and ``outs``
-    the pytree ``evaluate(times[i], states[i])`` stacked along axis 0.
-
-    Why not ``rolljax._motion._rk4_step``: it inlines ``f`` four times, and
-    sampling with a separate ``vmap(evaluate)`` adds a fifth copy.  Here the
-    four stages run in a ``fori_loop`` (one copy of ``evaluate``), the samples
-    are the first stages, kept with a ``where``, and a last scan iteration with
-    step 0 samples the end point.  Measured on the Viviani pair, 100 steps, 2
-    CPU cores: compile 1.8 s -> 0.9 s (2.9 s -> 1.9 s on busy cores), run
-    2.4 ms -> 1.7 ms.  ``evaluate`` is rematerialised (``jax.checkpoint``) in
-    reverse mode instead of saving its residuals: for ``jax.grad`` through 40
-    steps of a ball on a torus, trace 7-9 s -> 2.4 s and compile 19-25 s -> 7 s
-    (busy cores), at the cost of one more forward pass.
-    """
-    evaluate = jax.checkpoint(evaluate)  # reverse mode: see the docstring
-    h = duration / (steps * substeps)
-    node = jnp.array([0.0, 0.5, 0.5, 1.0], y0.dtype)
-    weight = jnp.array([1.0, 2.0, 2.0, 1.0], y0.dtype) / 6.0
-    blank = jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(evaluate, y0[0], y0))
-
-    def keep_first(index: Array, kept: object, new: object) -> object:
-        return jax.tree_util.tree_map(lambda old, x: jnp.where(index == 0, x, old), kept, new)
-
-    def rk4(t: Array, y: Array, h: Array, kept: object) -> tuple[Array, object]:
-        def stage(i: Array, carry: tuple[Array, Array, object]) -> tuple[Array, Array, object]:
-            k, acc, kept = carry
-            out = evaluate(t + node[i] * h, y + (node[i] * h) * k)
-            k = rhs(out)
-            return k, acc + weight[i] * k, keep_first(i, kept, out)
-
-        _, acc, kept = jax.lax.fori_loop(0, 4, stage, (jnp.zeros_like(y), jnp.zeros_like(y), kept))
-        return y + h * acc, kept
-
-    def step(y: Array, i: Array) -> tuple[Array, tuple[Array, object]]:
-        t = i * (h * substeps)
-        hi = jnp.where(i < steps, h, jnp.zeros_like(h))  # the extra last iteration only samples
-
-        def sub(j: Array, carry: tuple[Array, object]) -> tuple[Array, object]:
-            yy, kept = carry
-            yy, out = rk4(t + j * hi, yy, hi, blank)
-            return yy, keep_first(j, kept, out)
-
-        y_next, kept = jax.lax.fori_loop(0, substeps, sub, (y, blank))
-        return y_next, (y, kept)
-
-    _, (ys, outs) = jax.lax.scan(step, y0, jnp.arange(steps + 1, dtype=y0.dtype))
-    return jnp.arange(steps + 1, dtype=y0.dtype) * (h * substeps), ys, outs
 
 
 def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates) -> ForwardTrajectory:
@@ -232,33 +192,12 @@ def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates) 
     direction = jnp.where(moving[:, None], rates.velocity / jnp.where(moving, speed, 1.0)[:, None], 0.0)
     return ForwardTrajectory(
         times, ys[:, 0:2], ys[:, 2:4], ys[:, 4], rotation, translation, rates.omega, rates.velocity, speed,
-        direction, rates.d_uv_fixed, rates.d_uv_moving, rates.d_angle, rates.rcond,
+        direction, rates.d_uv_fixed, rates.d_uv_moving, rates.d_angle, rates.rcond, ga.point, gb.point,
+        ga.frame[:, :, 2], rates.slip, regular_samples(ga, gb),
     )
 
 
 # ----------------------------------------------------------------------------- argument handling
-
-
-def _check_steps(steps: int, substeps: int) -> None:
-    _checks.static_int(steps, "steps")
-    _checks.static_int(substeps, "substeps")
-
-
-def _time_function(value: object, name: str, shape: tuple[int, ...]) -> Callable[[Array], Array]:
-    """A callable of time checked to return ``shape``, or a constant made into one.
-
-    (``rolljax._motion.sigma_function`` does this for scalars, but its messages
-    name ``sigma``.)
-    """
-    if callable(value):
-        what = f"{name}(t)"
-
-        def fn(t: Array) -> Array:
-            return _checks.check_output_shape(value(t), shape, what).astype(t.dtype)
-
-        return fn
-    _, arr = _checks.split_time_function(value, name, shape, jnp.result_type(float))
-    return lambda t: arr.astype(t.dtype) + jnp.zeros(shape, t.dtype)
 
 
 def _first_bad_sample(traj: ForwardTrajectory) -> int | None:
@@ -271,18 +210,25 @@ def _first_bad_sample(traj: ForwardTrajectory) -> int | None:
 # ----------------------------------------------------------------------------- public API
 
 
-def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: ContactPoint, omega: Omega,
-                 duration: float | Array, steps: int, *, fixed_orientation: int = 1, moving_orientation: int = -1,
-                 omega_coordinates: str = "fixed", substeps: int = 1) -> ForwardTrajectory:
-    r"""Roll B on A, without slip, under a given angular velocity :math:`\omega(t)`.
+def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: ContactPoint | AmbientContact,
+                 omega: Omega, duration: float | Array, steps: int, *, fixed_orientation: int = 1,
+                 moving_orientation: int = -1, omega_coordinates: str = "fixed", substeps: int = 1,
+                 slip: Omega | None = None) -> ForwardTrajectory | Motion:
+    r"""Roll B on A under a given angular velocity :math:`\omega(t)`, without slip or with a given slip.
 
-    Integrates the contact equations for the state ``(uv_fixed, uv_moving, psi)``
-    (derivation in ``docs/forward.md``):
+    With a :class:`ContactPoint` (two charts), integrates the contact equations for the state
+    ``(uv_fixed, uv_moving, psi)`` (derivation in ``docs/forward.md``):
 
     .. math::
-        v = (S_B - S_A)^{-1}(\omega\times n),\qquad
-        J_A\,\dot{uv}_A = v,\qquad J_B\,\dot{uv}_B = R^\top v,\qquad
+        v = (S_B - S_A)^{-1}(\omega\times n + S_B\,s),\qquad
+        J_A\,\dot{uv}_A = v,\qquad J_B\,\dot{uv}_B = R^\top (v - s),\qquad
         \dot\psi = \omega_z + \kappa_B - \kappa_A,
+
+    with ``s`` the slip velocity (zero by default: rolling without slip, Montana's equations;
+    otherwise his general case of rolling and sliding).  With an :class:`AmbientContact`, or when
+    either body is an :class:`~rolljax.ImplicitSurface`, the same equations are integrated in
+    ambient coordinates, with no chart frame and no angle, and a :class:`~rolljax.Motion` is
+    returned.
 
     with :math:`S` the shape operators in A's contact frame (eq. 16 solved for
     the rolling velocity :math:`v = \sigma e_1`), :math:`J = [S_u, S_v]`, and
@@ -312,9 +258,14 @@ def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: Cont
             A's contact frame at the current contact, ``S_u/|S_u|``,
             ``n x S_u/|S_u|``, ``n`` (two tangential, one spin).
         substeps: RK4 steps per output interval (static int >= 1).
+        slip: the slip velocity: B's material point at the contact relative to A, tangent to A,
+            in A's coordinates (``omega_coordinates`` does not apply to it); a function
+            ``slip(t) -> (3,)`` or a constant ``(3,)``.  Only its tangential part enters (a normal
+            part would separate the bodies).  Default ``None``: no slip.
 
     Returns:
-        A :class:`ForwardTrajectory`.  ``jax.vmap`` over ``contact0`` (or over
+        A :class:`ForwardTrajectory` (two charts and a :class:`ContactPoint`), or a
+        :class:`~rolljax.Motion` (the chart-free form).  ``jax.vmap`` over ``contact0`` (or over
         parameters of ``omega``) for a batch.  The integrator is compiled once
         per (surfaces, ``omega`` function, options) and reused by later eager
         calls with a new start, duration or constant ``omega``; under your own
@@ -342,47 +293,60 @@ def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: Cont
         [1.0, 0.0]
     """
     oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
-    if omega_coordinates not in _OMEGA_COORDINATES:
-        raise ValueError(f"`omega_coordinates` must be one of {_OMEGA_COORDINATES}, got {omega_coordinates!r}.")
-    _check_steps(steps, substeps)
+    if omega_coordinates not in OMEGA_COORDINATES:
+        raise ValueError(f"`omega_coordinates` must be one of {OMEGA_COORDINATES}, got {omega_coordinates!r}.")
+    if isinstance(contact0, AmbientContact) or is_implicit(fixed_surface) or is_implicit(moving_surface):
+        return roll_ambient(fixed_surface, moving_surface, contact0, omega, duration, steps,
+                            fixed_orientation=oa, moving_orientation=ob, omega_coordinates=omega_coordinates,
+                            substeps=substeps, slip=slip)
+    check_steps(steps, substeps)
     c0 = _as_contact_point(contact0)
     y0 = jnp.concatenate([c0.uv_fixed, c0.uv_moving, c0.angle[None]])
     omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), y0.dtype)
+    slip_fn, slip_value = _checks.split_time_function(jnp.zeros(3) if slip is None else slip, "slip", (3,), y0.dtype)
     if _checks.is_concrete(c0):  # fail fast, before compiling the integrator
         _, ga0, gb0 = _geometry(fixed_surface, moving_surface, c0, oa, ob)
         rel0 = _relative(ga0, gb0, c0.angle)
         if _checks.is_concrete(rel0) and bool(_is_singular(rel0)):
             raise ValueError(_singular_message(rel0, "at the initial contact"))
-    traj = _checks.call_cached(_roll_forward, tuple(range(8)), fixed_surface, moving_surface, omega_fn, oa, ob,
-                               omega_coordinates == "fixed", int(steps), int(substeps), y0,
-                               jnp.asarray(duration, y0.dtype), omega_value)
-    _raise_if_not_finite(traj, forward=True)
+    traj = _checks.call_cached(_roll_forward, tuple(range(9)), fixed_surface, moving_surface, omega_fn, slip_fn,
+                               oa, ob, omega_coordinates == "fixed", int(steps), int(substeps), y0,
+                               jnp.asarray(duration, y0.dtype), omega_value, slip_value)
+    _raise_if_not_finite(traj, True, (fixed_surface, moving_surface), (oa, ob))
     return traj
 
 
 # One jit for the whole motion, so that eager calls do not dispatch op by op; once per (surfaces,
-# omega function, orientations, steps), so that new starts, durations or constant omegas reuse it.
-@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7))
-def _roll_forward(fixed_surface: Surface, moving_surface: Surface, omega_fn: Callable | None, oa: int, ob: int,
-                  in_fixed: bool, steps: int, substeps: int, y0: Array, duration: Array,
-                  omega_value: Array) -> ForwardTrajectory:
-    omega = _time_function(omega_fn if omega_fn is not None else omega_value, "omega", (3,))
+# omega and slip functions, orientations, steps), so that new starts, durations or constants reuse it.
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7, 8))
+def _roll_forward(fixed_surface: Surface, moving_surface: Surface, omega_fn: Callable | None,
+                  slip_fn: Callable | None, oa: int, ob: int, in_fixed: bool, steps: int, substeps: int, y0: Array,
+                  duration: Array, omega_value: Array, slip_value: Array) -> ForwardTrajectory:
+    omega = time_function(omega_fn if omega_fn is not None else omega_value, "omega", (3,))
+    slip = time_function(slip_fn if slip_fn is not None else slip_value, "slip", (3,))
 
     def evaluate(t: Array, y: Array) -> tuple[_Rates, _Local, _Local]:
         ga = _local(fixed_surface, y[0:2], oa, "fixed_surface")
         gb = _local(moving_surface, y[2:4], ob, "moving_surface")
         w = omega(t)
-        return _forward_rates(ga, gb, y[4], ga.frame.T @ w if in_fixed else w), ga, gb
+        slip_frame = ga.frame[:, :2].T @ slip(t)
+        return _forward_rates(ga, gb, y[4], ga.frame.T @ w if in_fixed else w, slip_frame), ga, gb
 
-    times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], True), y0, duration,
-                                            steps, substeps)
+    times, ys, (rates, ga, gb) = integrate(evaluate, lambda out: _as_rhs(out[0], True), y0, duration,
+                                           steps, substeps)
     return _trajectory(times, ys, ga, gb, rates)
 
 
-def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool) -> None:
-    """Eager value check of a concrete trajectory (tier 2 of :mod:`rolljax._checks`); no-op under tracing."""
+def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool, surfaces: tuple, orientations: tuple[int, int]
+                         ) -> None:
+    """Eager value checks of a concrete trajectory (tier 2 of :mod:`rolljax._checks`); no-op under tracing.
+
+    A chart that became singular (``traj.regular`` False) is reported first, since it is the
+    usual cause of what follows it.
+    """
     if not _checks.is_concrete(traj):
         return
+    _raise_if_chart_singular(traj, surfaces, orientations)
     i = _first_bad_sample(traj)
     if i is None:
         return
@@ -404,6 +368,11 @@ def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool) -> None:
     )
 
 
+def _raise_if_chart_singular(traj: ForwardTrajectory, surfaces: tuple, orientations: tuple[int, int]) -> None:
+    raise_if_chart_singular(traj.time, traj.regular, traj.normal, traj.rotation, traj.uv_fixed, traj.uv_moving,
+                            surfaces, orientations)
+
+
 def _along_problem(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
                    spin: Spin, fixed_orientation: int, moving_orientation: int
                    ) -> tuple[int, int, Callable[[Array], Array], Callable]:
@@ -416,8 +385,15 @@ def _along_problem(fixed_surface: Surface, fixed_path: Callable[[Array], Array],
     differentiates the same right-hand side along the motion.
     """
     oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+    for surface, name in ((fixed_surface, "fixed_surface"), (moving_surface, "moving_surface")):
+        if is_implicit(surface):
+            raise TypeError(
+                f"`{name}` is a rolljax.ImplicitSurface, but roll_along, partner_rates and partner_curve integrate "
+                "on charts (the path on A is given in A's parameters, B's partner path in B's): give both bodies "
+                "as charts, or drive the motion by omega with rolljax.roll_forward and a rolljax.AmbientContact."
+            )
     _checks.check_callable(fixed_path, "fixed_path")
-    spin_fn = _time_function(spin, "spin", ())
+    spin_fn = time_function(spin, "spin", ())
 
     def path(t: Array) -> Array:
         return _checks.check_output_shape(fixed_path(t), (2,), "fixed_path(t)").astype(t.dtype)
@@ -484,7 +460,7 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
     """
     oa, ob, path, evaluate = _along_problem(fixed_surface, fixed_path, moving_surface, spin, fixed_orientation,
                                             moving_orientation)
-    _check_steps(steps, substeps)
+    check_steps(steps, substeps)
     uv_b0 = _checks.check_array_shape(uv_moving0, "uv_moving0", (2,))
     angle0 = _checks.as_float_scalar(angle0, "angle0")
     dtype = jnp.result_type(uv_b0, angle0)
@@ -495,7 +471,7 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
     spin_fn, spin_value = _checks.split_time_function(spin, "spin", (), dtype)
     traj = _checks.call_cached(_roll_along, tuple(range(8)), fixed_surface, fixed_path, moving_surface, spin_fn, oa,
                                ob, int(steps), int(substeps), y0, jnp.asarray(duration, dtype), spin_value)
-    _raise_if_not_finite(traj, forward=False)
+    _raise_if_not_finite(traj, False, (fixed_surface, moving_surface), (oa, ob))
     return traj
 
 
@@ -507,7 +483,7 @@ def _roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mo
                 spin_value: Array) -> ForwardTrajectory:
     spin = spin_fn if spin_fn is not None else spin_value
     _, _, path, evaluate = _along_problem(fixed_surface, fixed_path, moving_surface, spin, oa, ob)
-    times, ys, (rates, ga, gb) = _integrate(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,
+    times, ys, (rates, ga, gb) = integrate(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,
                                             steps, substeps)
     full = jnp.concatenate([jax.vmap(path)(times), ys], axis=1)
     return _trajectory(times, full, ga, gb, rates)

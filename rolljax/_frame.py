@@ -29,8 +29,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
-from ._curve import Curve, surface_normal
-from ._vector import Vec, ccross, cdot, components, cross, cunit, dot, norm, stack, unit
+from ._curve import Curve
+from ._surface import ImplicitSurface, check_surface, coordinate_size, local_geometry, sym_eig2
+from ._vector import Vec, ccross, cdot, components, cross, cunit, stack
 
 Array = jax.Array
 
@@ -232,22 +233,24 @@ class SurfaceCurvatures(NamedTuple):
     normal: Array
 
 
-def surface_curvatures(surface: Callable[[Array], Array], uv: Array, orientation: int = 1) -> SurfaceCurvatures:
-    r"""Principal, Gaussian and mean curvature from the fundamental forms.
+def surface_curvatures(surface: Callable[[Array], Array] | ImplicitSurface, uv: Array,
+                       orientation: int = 1) -> SurfaceCurvatures:
+    r"""Principal, Gaussian and mean curvature, from the shape operator of :mod:`rolljax._surface`.
 
-    With :math:`I = \begin{bmatrix}E&F\\F&G\end{bmatrix}`,
-    :math:`II = \begin{bmatrix}L&M\\M&N\end{bmatrix}` (:math:`L = S_{uu}\cdot n`,
-    etc.), the shape operator :math:`I^{-1} II` is written in the orthonormal
-    tangent basis :math:`t_1 = S_u/|S_u|`, :math:`t_2 = n \times t_1`, where it is a
-    symmetric 2x2 matrix, diagonalized in closed form (no ``eigh``, so this is
-    jet-safe).  Euler's formula then reads
+    The shape operator :math:`S = -dn` is written in an orthonormal tangent frame
+    :math:`(t_1, t_2)`: on a chart :math:`t_1 = S_u/|S_u|`, :math:`t_2 = n \times t_1`, where it is
+    :math:`I^{-1} II` with :math:`I = \begin{bmatrix}E&F\\F&G\end{bmatrix}`,
+    :math:`II = \begin{bmatrix}L&M\\M&N\end{bmatrix}` (:math:`L = S_{uu}\cdot n`, etc.); on a
+    level set :math:`f = 0` it is the projected Hessian :math:`-t_i^\top \nabla^2 f\, t_j / |\nabla f|`
+    (times the orientation).  The symmetric 2x2 matrix is diagonalized in closed form (no
+    ``eigh``, so this is jet-safe).  Euler's formula then reads
     :math:`k_n = k_1\cos^2\varphi + k_2\sin^2\varphi` and
     :math:`\tau_g = (k_2 - k_1)\sin\varphi\cos\varphi`, with :math:`\varphi` the
     angle from ``d1`` to the curve's tangent.
 
     Args:
-        surface: ``surface(uv) -> (3,)``.
-        uv: parameter point, shape ``(2,)``.
+        surface: a chart ``surface(uv) -> (3,)`` or a :class:`~rolljax.ImplicitSurface`.
+        uv: parameter point, shape ``(2,)``; for an implicit surface the point ``(3,)`` (on it).
         orientation: ``+1`` or ``-1``, the sign of the normal.
 
     Returns:
@@ -259,40 +262,13 @@ def surface_curvatures(surface: Callable[[Array], Array], uv: Array, orientation
         >>> round(float(c.k1), 5), round(float(c.k2), 5)  # outward normal: the circle bends away from it
         (0.0, -0.5)
     """
-    _checks.check_callable(surface, "surface")
+    check_surface(surface, "surface")
     orientation = _checks.check_orientation(orientation)
-    uv = _checks.check_array_shape(uv, "uv", (2,))
-
-    def point(x: Array) -> Array:
-        return _checks.check_output_shape(surface(x), (3,), "surface")
-
-    jac = jax.jacfwd(point)(uv)  # (3, 2)
-    hess = jax.jacfwd(jax.jacfwd(point))(uv)  # (3, 2, 2)
-    su, sv = jac[:, 0], jac[:, 1]
-    n = surface_normal(surface, uv, orientation)
-    first = jac.T @ jac
-    second = jnp.einsum("k,kij->ij", n, hess)
-    # Orthonormal tangent basis and its coordinates in (u, v).
-    t1 = unit(su, norm(su) <= 0)
-    t2 = cross(n, t1)
-    det_first = first[0, 0] * first[1, 1] - first[0, 1] ** 2
-    inv_first = jnp.array([[first[1, 1], -first[0, 1]], [-first[0, 1], first[0, 0]]]) / det_first
-    # coordinates a (2,) with a[0] S_u + a[1] S_v = t_i
-    c1 = inv_first @ jnp.array([dot(su, t1), dot(sv, t1)])
-    c2 = inv_first @ jnp.array([dot(su, t2), dot(sv, t2)])
-    a = c1 @ second @ c1
-    b = c1 @ second @ c2
-    c = c2 @ second @ c2
-    half_diff = 0.5 * (a - c)
-    disc_sq = half_diff**2 + b**2
-    umbilic = disc_sq <= (_checks.machine_eps(n.dtype) * (jnp.abs(a) + jnp.abs(c) + 1.0)) ** 2
-    disc = jnp.sqrt(jnp.where(umbilic, 1.0, disc_sq))
-    disc = jnp.where(umbilic, 0.0, disc)
-    mean = 0.5 * (a + c)
-    k1, k2 = mean + disc, mean - disc
-    # angle of d1 from t1: the eigenvector of [[a, b], [b, c]] for k1
-    phi = 0.5 * jnp.arctan2(jnp.where(umbilic, 0.0, 2 * b), jnp.where(umbilic, 1.0, a - c))
+    x = _checks.check_array_shape(uv, "uv", (coordinate_size(surface),))
+    g = local_geometry(surface, x, orientation, "surface")
+    k2, k1, phi = sym_eig2(g.shape)
+    t1, t2, n = g.frame[:, 0], g.frame[:, 1], g.frame[:, 2]
     d1 = jnp.cos(phi) * t1 + jnp.sin(phi) * t2
     d2 = cross(n, d1)
-    gaussian = a * c - b**2
-    return SurfaceCurvatures(k1, k2, d1, d2, gaussian, mean, n)
+    (a, b), (_, c) = g.shape
+    return SurfaceCurvatures(k1, k2, d1, d2, a * c - b * b, 0.5 * (a + c), n)

@@ -28,7 +28,9 @@ import numpy as np
 from . import _checks
 from ._arclength import speed
 from ._contact import Contact, _check_contact, kinematics_unchecked
-from ._vector import norm
+from ._drive import continuity
+from ._integrate import integrate
+from ._vector import cross, norm
 
 Array = jax.Array
 Sigma = Union[float, Array, Callable[[Array], Array]]
@@ -44,6 +46,12 @@ class Trajectory(NamedTuple):
         translation: ``(n, 3)``.
         omega: ``(n, 3)``, B's angular velocity in A's coordinates, eq. (16).
         sigma: ``(n,)``, the rolling speed ``ds/dt`` at each sample.
+        point_fixed: ``(n, 3)``, the contact point on A (on L), in A's coordinates.
+        point_moving: ``(n, 3)``, the contact point on B (on L'), in B's coordinates.
+        normal: ``(n, 3)``, the common unit normal ``e3`` (out of A, into B), in A's coordinates.
+        regular: ``(n,)`` bool, False from the first sample at which either curve's normal
+            vanished or reversed between two samples (a curve built on a chart that stepped
+            over a pole, where the normal of ``S_u x S_v`` flips); eager calls raise there.
     """
 
     time: Array
@@ -52,6 +60,10 @@ class Trajectory(NamedTuple):
     translation: Array
     omega: Array
     sigma: Array
+    point_fixed: Array
+    point_moving: Array
+    normal: Array
+    regular: Array
 
 
 def sigma_function(sigma: Sigma) -> Callable[[Array], Array]:
@@ -75,33 +87,15 @@ def state_rates(contact: Contact, sigma: Callable[[Array], Array], t: Array, sta
     return jnp.stack([s / speed(contact.fixed, state[0]), s / speed(contact.moving, state[1])])
 
 
-def _rk4_step(f: Callable, t: Array, y: Array, h: Array) -> Array:
-    k1 = f(t, y)
-    k2 = f(t + 0.5 * h, y + 0.5 * h * k1)
-    k3 = f(t + 0.5 * h, y + 0.5 * h * k2)
-    k4 = f(t + h, y + h * k3)
-    return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
 def integrate_states(contact: Contact, state0: Array, sigma: Callable[[Array], Array], duration: Array,
                      steps: int, substeps: int = 1) -> tuple[Array, Array]:
-    """Times ``(steps + 1,)`` and states ``(steps + 1, 2)`` of the state ODE, by RK4 in ``lax.scan``."""
-    dtype = state0.dtype
-    duration = jnp.asarray(duration, dtype)
-    h = duration / (steps * substeps)
+    """Times ``(steps + 1,)`` and states ``(steps + 1, 2)`` of the state ODE, by the one RK4 integrator."""
 
-    def f(t: Array, y: Array) -> Array:
+    def rates(t: Array, y: Array) -> Array:
         return state_rates(contact, sigma, t, y)
 
-    def step(carry, i):
-        t, y = carry
-        y = jax.lax.fori_loop(0, substeps, lambda j, yy: _rk4_step(f, t + j * h, yy, h), y)
-        t_next = (i + 1) * (h * substeps)
-        return (t_next, y), y
-
-    (_, _), ys = jax.lax.scan(step, (jnp.zeros((), dtype), state0), jnp.arange(steps, dtype=dtype))
-    times = jnp.arange(steps + 1, dtype=dtype) * (h * substeps)
-    return times, jnp.concatenate([state0[None], ys], axis=0)
+    times, states, _ = integrate(rates, lambda k: k, state0, duration, steps, substeps)
+    return times, states
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1, 5, 6))
@@ -112,7 +106,10 @@ def _roll(contact: Contact, sigma: Callable | None, state0: Array, sigma_value: 
     times, states = integrate_states(contact, state0, sigma_fn, duration, steps, substeps)
     sigmas = jax.vmap(sigma_fn)(times)
     kin = jax.vmap(lambda s, sg: kinematics_unchecked(contact, s, sg))(states, sigmas)
-    return Trajectory(times, states, kin.rotation, kin.translation, kin.omega, sigmas)
+    fa, fb = kin.frame_fixed, kin.frame_moving
+    regular = continuity(fa.e3, jnp.ones(times.shape, bool)) & continuity(fb.e3, jnp.ones(times.shape, bool))
+    return Trajectory(times, states, kin.rotation, kin.translation, kin.omega, sigmas, fa.point, fb.point, fa.e3,
+                      regular)
 
 
 def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array, steps: int,
@@ -152,6 +149,16 @@ def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array,
                                int(substeps))
     if _checks.is_concrete(traj):
         states, times = np.asarray(traj.state), np.asarray(traj.time)
+        regular = np.asarray(traj.regular)
+        if not regular.all():
+            i = int(np.argmax(~regular))
+            raise ValueError(
+                f"the normal of a contact curve reversed between samples {i - 1} and {i} (t = {float(times[i])!r}, "
+                f"state = {states[i]}): the curve crossed a singular point of the chart it was built on (such as "
+                "the pole of a sphere's latitude-longitude chart, where S_u x S_v vanishes and flips), or the "
+                "motion is too coarsely sampled. Build the curve on a rolljax.ImplicitSurface "
+                "(rolljax.curve_on_implicit) or on another chart, or use more steps."
+            )
         bad = ~np.all(np.isfinite(states), axis=-1) | ~np.all(
             np.isfinite(np.asarray(traj.rotation)).reshape(len(times), -1), axis=-1
         )
@@ -220,51 +227,41 @@ def rolling_errors(contact: Contact, state0: Array, sigma: Sigma, duration: floa
     """
     _check_contact(contact)
     state0 = _checks.as_state(state0, "state0")
-    sigma_fn = sigma_function(sigma)
+    _checks.static_int(steps, "steps")
+    _checks.static_int(substeps, "substeps")
+    sigma, sigma_value = _checks.split_time_function(sigma, "sigma", (), state0.dtype)
+    if omega is not None:
+        _checks.check_callable(omega, "omega")
+    return _checks.call_cached(_rolling_errors, (0, 1, 2, 5, 6), contact, omega, sigma, state0, sigma_value,
+                               int(steps), int(substeps), jnp.asarray(duration, state0.dtype))
+
+
+# Compiled once per (contact, omega and sigma functions, steps): a repeated call with a new start,
+# duration or constant speed reuses it.
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 5, 6))
+def _rolling_errors(contact: Contact, omega: Callable | None, sigma: Callable | None, state0: Array,
+                    sigma_value: Array, steps: int, substeps: int, duration: Array) -> RollingErrors:
+    sigma_fn = sigma_function(sigma if sigma is not None else sigma_value)
     if omega is None:
         omega = lambda s, g: kinematics_unchecked(contact, s, g).omega  # noqa: E731
-    _checks.check_callable(omega, "omega")
-    return _rolling_errors(contact, omega, sigma_fn, state0, duration, int(steps), int(substeps))
+    kin0 = kinematics_unchecked(contact, state0, sigma_fn(jnp.zeros((), state0.dtype)))
 
-
-@functools.partial(jax.jit, static_argnums=(0, 1, 2, 5, 6))
-def _rolling_errors(contact, omega, sigma_fn, state0, duration, steps, substeps):
-    dtype = state0.dtype
-    h = jnp.asarray(duration, dtype) / (steps * substeps)
-    kin0 = kinematics_unchecked(contact, state0, sigma_fn(jnp.zeros((), dtype)))
-
-    def f(t, y):
-        s, R, T = y
+    def rates(t: Array, y: tuple[Array, Array, Array]) -> tuple[Array, Array, Array]:
+        s, rotation, translation = y
         g = sigma_fn(t)
         w = omega(s, g)
         pa = kinematics_unchecked(contact, s, g).frame_fixed.point
-        W = jnp.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]], dtype)
-        return state_rates(contact, sigma_fn, t, s), W @ R, jnp.cross(w, T - pa)
-
-    def rk4(t, y):
-        add = lambda y, k, c: jax.tree.map(lambda a, b: a + c * b, y, k)  # noqa: E731
-        k1 = f(t, y)
-        k2 = f(t + 0.5 * h, add(y, k1, 0.5 * h))
-        k3 = f(t + 0.5 * h, add(y, k2, 0.5 * h))
-        k4 = f(t + h, add(y, k3, h))
-        return jax.tree.map(lambda a, b1, b2, b3, b4: a + (h / 6) * (b1 + 2 * b2 + 2 * b3 + b4), y, k1, k2, k3, k4)
-
-    def step(y, i):
-        t0 = i * substeps * h
-        y = jax.lax.fori_loop(0, substeps, lambda j, yy: rk4(t0 + j * h, yy), y)
-        return y, y
+        return state_rates(contact, sigma_fn, t, s), cross(w, rotation.T).T, cross(w, translation - pa)
 
     y0 = (state0, kin0.rotation, kin0.translation)
-    _, ys = jax.lax.scan(step, y0, jnp.arange(steps, dtype=dtype))
-    ys = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
-    times = jnp.arange(steps + 1, dtype=dtype) * (substeps * h)
+    times, ys, _ = integrate(rates, lambda k: k, y0, duration, steps, substeps)
 
-    def errors(t, s, R, T):
+    def errors(t: Array, s: Array, rotation: Array, translation: Array) -> tuple[Array, Array, Array]:
         kin = kinematics_unchecked(contact, s, sigma_fn(t))
-        FA, FB = kin.frame_fixed.matrix(), kin.frame_moving.matrix()
-        frame = jnp.max(jnp.abs(R @ FB - FA))
-        gap = norm(R @ kin.frame_moving.point + T - kin.frame_fixed.point)
-        slip = jnp.abs(sigma_fn(t)) * norm(kin.frame_fixed.e1 - R @ kin.frame_moving.e1)
+        fa, fb = kin.frame_fixed.matrix(), kin.frame_moving.matrix()
+        frame = jnp.max(jnp.abs(rotation @ fb - fa))
+        gap = norm(rotation @ kin.frame_moving.point + translation - kin.frame_fixed.point)
+        slip = jnp.abs(sigma_fn(t)) * norm(kin.frame_fixed.e1 - rotation @ kin.frame_moving.e1)
         return frame, gap, slip
 
     frame, gap, slip = jax.vmap(errors)(times, *ys)

@@ -14,6 +14,10 @@ A and the moving body B its normal into B: pick ``orientation`` accordingly
 
 Radii and scale factors given as Python numbers are checked to be positive;
 traced values are not checked.
+
+The ``implicit_*`` factories give the same surfaces (sphere, ellipsoid, torus, plane,
+cylinder) as level sets :math:`f(x) = 0`, :class:`rolljax.ImplicitSurface`, with no chart and
+so no singular points: use them for a body whose contact may go anywhere on it (a ball).
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ import jax.numpy as jnp
 
 from . import _checks
 from ._bezier import bezier_point
+from ._surface import ImplicitSurface
+from ._vector import dot
 
 Array = jax.Array
 Surface = Callable[[Array], Array]
@@ -352,3 +358,151 @@ def bezier_patch(control_points: Array) -> Surface:
         return bezier_point(bezier_point(cp, u), v)
 
     return surface
+
+
+# ----------------------------------------------------------------------------- level sets
+
+
+def implicit_plane(origin: Sequence[float] | Array = (0.0, 0.0, 0.0),
+                   normal: Sequence[float] | Array = (0.0, 0.0, 1.0)) -> ImplicitSurface:
+    r"""The plane through ``origin`` with normal ``normal``, as the level set :math:`\hat n\cdot(x - o) = 0`.
+
+    The gradient is :math:`\hat n = n/|n|`: the normal points along ``normal`` for
+    ``orientation=+1`` (``+z`` by default, as :func:`plane`'s ``S_u x S_v``).
+
+    Args:
+        origin: ``(3,)``, a point of the plane.
+        normal: ``(3,)``, a normal vector (any length > 0).
+
+    Returns:
+        A :class:`rolljax.ImplicitSurface`.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> ground = rolljax.surfaces.implicit_plane(origin=(0.0, 0.0, 1.0))
+        >>> float(ground.f(jnp.array([3.0, -2.0, 1.5])))  # the signed height above the plane
+        0.5
+    """
+    o, n = _vec3(origin, "origin"), _vec3(normal, "normal")
+    if _checks.is_concrete(n) and not float(jnp.linalg.norm(n)) > 0:
+        raise ValueError(f"`normal` must be a nonzero vector, got {n}.")
+    unit_n = n / jnp.linalg.norm(n)
+
+    def f(x: Array) -> Array:
+        return dot(unit_n, x - o)
+
+    return ImplicitSurface(f)
+
+
+def implicit_sphere(radius: float | Array = 1.0, center: Sequence[float] | Array = (0.0, 0.0, 0.0)
+                    ) -> ImplicitSurface:
+    r"""The sphere :math:`(|x - c|^2 - r^2)/(2r) = 0`: no poles, unlike the chart :func:`sphere`.
+
+    The function is the signed distance to first order (negative inside) and its gradient is
+    :math:`(x - c)/r`: the normal is **outward** for ``orientation=+1`` (use ``-1`` for a ball B).
+
+    Args:
+        radius: scalar, :math:`r > 0`.
+        center: ``(3,)``, the centre :math:`c`.
+
+    Returns:
+        A :class:`rolljax.ImplicitSurface`.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> c = rolljax.surface_curvatures(rolljax.surfaces.implicit_sphere(2.0), jnp.array([0.0, 0.0, 2.0]))
+        >>> round(float(c.k1), 6), round(float(c.k2), 6)  # outward normal, also at the chart's pole
+        (-0.5, -0.5)
+    """
+    _checks.check_positive(radius, "radius")
+    c = _vec3(center, "center")
+
+    def f(x: Array) -> Array:
+        d = x - c
+        return (dot(d, d) - radius * radius) / (2.0 * radius)
+
+    return ImplicitSurface(f)
+
+
+def implicit_ellipsoid(a: float | Array = 1.0, b: float | Array = 1.0, c: float | Array = 1.0) -> ImplicitSurface:
+    r"""The ellipsoid :math:`((x/a)^2 + (y/b)^2 + (z/c)^2 - 1)/2 = 0`, semi-axes ``a, b, c``; no poles.
+
+    Gradient :math:`(x/a^2, y/b^2, z/c^2)`: **outward** for ``orientation=+1``, as :func:`ellipsoid`.
+
+    Args:
+        a, b, c: scalars, the semi-axes along ``x``, ``y``, ``z``, all positive.
+
+    Returns:
+        A :class:`rolljax.ImplicitSurface`.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> c = rolljax.surface_curvatures(rolljax.surfaces.implicit_ellipsoid(2.0, 1.0, 1.0), jnp.array([2.0, 0, 0]))
+        >>> round(float(c.k1), 6)  # at the tip of the long axis: -a / b^2 (outward normal)
+        -2.0
+    """
+    for value, name in ((a, "a"), (b, "b"), (c, "c")):
+        _checks.check_positive(value, name)
+
+    def f(x: Array) -> Array:
+        return 0.5 * ((x[0] / a) ** 2 + (x[1] / b) ** 2 + (x[2] / c) ** 2 - 1.0)
+
+    return ImplicitSurface(f)
+
+
+def implicit_torus(major_radius: float | Array = 2.0, minor_radius: float | Array = 0.5) -> ImplicitSurface:
+    r"""The torus about the z-axis as the quartic :math:`(|x|^2 + R^2 - r^2)^2 - 4R^2(x^2 + y^2) = 0`.
+
+    The same surface as :func:`torus` (for ``R > r``), as a polynomial with no square root, so
+    smooth everywhere.  It is negative inside the tube: the normal is **outward** (away from the
+    tube's core circle) for ``orientation=+1``, as :func:`torus`'s ``S_u x S_v``.  The function is
+    scaled by :math:`1/(8R^2r)`, so that its gradient on the surface has length :math:`\rho/R` (with
+    :math:`\rho` the distance from the axis), between :math:`1 - r/R` and :math:`1 + r/R`.
+
+    Args:
+        major_radius: scalar, :math:`R > 0`, the radius of the tube's core circle.
+        minor_radius: scalar, :math:`r > 0`, the radius of the tube.
+
+    Returns:
+        A :class:`rolljax.ImplicitSurface`.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> c = rolljax.surface_curvatures(rolljax.surfaces.implicit_torus(2.0, 0.5), jnp.array([2.5, 0.0, 0.0]))
+        >>> round(float(c.k1), 6), round(float(c.k2), 6)  # outer equator: -1/(R + r) and -1/r
+        (-0.4, -2.0)
+    """
+    _checks.check_positive(major_radius, "major_radius")
+    _checks.check_positive(minor_radius, "minor_radius")
+    big, small = major_radius, minor_radius
+
+    def f(x: Array) -> Array:
+        q = dot(x, x) + big * big - small * small
+        return (q * q - 4.0 * big * big * (x[0] * x[0] + x[1] * x[1])) / (8.0 * big * big * small)
+
+    return ImplicitSurface(f)
+
+
+def implicit_cylinder(radius: float | Array = 1.0) -> ImplicitSurface:
+    r"""The circular cylinder about the z-axis, :math:`(x^2 + y^2 - r^2)/(2r) = 0`.
+
+    Gradient :math:`(x, y, 0)/r`: **outward** for ``orientation=+1``, as :func:`cylinder`.
+
+    Args:
+        radius: scalar, :math:`r > 0`.
+
+    Returns:
+        A :class:`rolljax.ImplicitSurface`.
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> c = rolljax.surface_curvatures(rolljax.surfaces.implicit_cylinder(2.0), jnp.array([0.0, 2.0, 5.0]))
+        >>> round(float(c.k1), 6) + 0.0, round(float(c.k2), 6)
+        (0.0, -0.5)
+    """
+    _checks.check_positive(radius, "radius")
+
+    def f(x: Array) -> Array:
+        return (x[0] * x[0] + x[1] * x[1] - radius * radius) / (2.0 * radius)
+
+    return ImplicitSurface(f)

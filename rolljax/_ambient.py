@@ -1,0 +1,280 @@
+r"""The chart-free forward drive: rolling (and sliding) integrated in ambient coordinates.
+
+A chart's contact frame cannot be defined on all of a sphere (every tangent vector field on
+it vanishes somewhere), so a state ``(uv_fixed, uv_moving, psi)`` breaks at a pole.  Here
+the state is the contact point on A (A's coordinates), the contact point on B (B's
+coordinates) and B's rotation :math:`R`; on a chart the points are carried by their
+parameters ``uv``, on an :class:`~rolljax.ImplicitSurface` by the points themselves.  The
+rates are the contact equations of ``docs/forward.md`` with every quantity in 3-D:
+
+.. math::
+    (S_B - S_A)\,v = \omega\times n + S_B\,s,\qquad
+    \dot p_A = v,\qquad \dot p_B = R^\top (v - s),\qquad \dot R = [\omega]_\times R,
+
+with :math:`S_A` and :math:`S_B = Q\,S_B^{(B)}Q^\top` the shape operators in any tangent
+frame of A (``Q`` = B's tangent frame carried by ``R`` into A's), ``s`` the slip velocity
+(zero: rolling without slip) and :math:`T = p_A - R\,p_B`.  After every RK4 step each point
+is put back on its surface (Newton steps on ``f``), ``R`` back on SO(3), and ``R`` turned by
+the smallest rotation that makes :math:`R\,n_B` equal to :math:`n_A`, so that no error
+accumulates off the constraints over any length of roll.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import _checks
+from ._contact_geometry import (
+    AmbientContact,
+    RelativeCurvature,
+    Surface,
+    _ambient_geometry,
+    _as_ambient_contact,
+    _contact_velocity,
+    _frame_rotation,
+    _is_singular,
+    _Local,
+    _local,
+    _relative_q,
+    _singular_message,
+)
+from ._drive import OMEGA_COORDINATES, check_steps, raise_if_chart_singular, regular_samples, time_function
+from ._integrate import integrate
+from ._surface import is_implicit, project, unit_normal
+from ._vector import cross, dot, norm
+
+Array = jax.Array
+
+
+class Motion(NamedTuple):
+    """A sampled motion of B on A; every field has a leading axis of ``steps + 1`` samples.
+
+    The fields every drive has in common, plus the state of the chart-free drive.
+
+    Attributes:
+        time: ``(n,)``, from 0 to ``duration``.
+        rotation: ``(n, 3, 3)``, B's orientation, ``x_A = rotation @ x_B + translation``.
+        translation: ``(n, 3)``.
+        omega: ``(n, 3)``, B's angular velocity relative to A, in A's coordinates (the spatial
+            rate: ``d rotation/dt = [omega]_x rotation``).
+        point_fixed: ``(n, 3)``, the contact point on A, in A's coordinates.
+        point_moving: ``(n, 3)``, the contact point on B, in B's coordinates.
+        normal: ``(n, 3)``, the common unit normal (out of A, into B), in A's coordinates.
+        velocity: ``(n, 3)``, the contact point's velocity on A, in A's coordinates.
+        speed: ``(n,)``, ``|velocity|``, the rolling speed ``sigma``.
+        direction: ``(n, 3)``, ``velocity / speed`` (zero where the contact is at rest).
+        slip: ``(n, 3)``, the slip velocity (tangential part), A's coordinates.
+        rcond: ``(n,)``, how far the relative curvature is from singular
+            (:class:`~rolljax.RelativeCurvature`).
+        regular: ``(n,)`` bool, False from the first sample at which a chart became singular
+            (always True on implicit surfaces whose gradient does not vanish).
+        coordinates_fixed: ``(n, k)``, the state's contact coordinates on A (``uv`` on a chart,
+            the point on an implicit surface).
+        coordinates_moving: ``(n, k)``, the same on B.
+    """
+
+    time: Array
+    rotation: Array
+    translation: Array
+    omega: Array
+    point_fixed: Array
+    point_moving: Array
+    normal: Array
+    velocity: Array
+    speed: Array
+    direction: Array
+    slip: Array
+    rcond: Array
+    regular: Array
+    coordinates_fixed: Array
+    coordinates_moving: Array
+
+
+class _Out(NamedTuple):
+    rates: tuple[Array, Array, Array]
+    ga: _Local
+    gb: _Local
+    omega: Array
+    velocity: Array
+    slip: Array
+    rcond: Array
+
+
+def ambient_rates(ga: _Local, gb: _Local, rotation: Array, omega: Array, slip: Array) -> _Out:
+    """The chart-free rates at one state (module docstring); ``omega`` and ``slip`` in A's coordinates."""
+    q = _frame_rotation(ga, gb, rotation)
+    rel = _relative_q(ga, gb, q)
+    tangent = ga.frame[:, :2]
+    slip_frame = tangent.T @ slip
+    v = _contact_velocity(rel, ga.frame.T @ omega, slip_frame)
+    d_fixed = ga.coords @ v
+    d_moving = gb.coords @ (q.T @ (v - slip_frame))
+    d_rotation = cross(omega, rotation.T).T  # [omega]_x R, column by column
+    return _Out((d_fixed, d_moving, d_rotation), ga, gb, omega, tangent @ v, tangent @ slip_frame, rel.rcond)
+
+
+def _align(rotation: Array, n_moving: Array, n_fixed: Array) -> Array:
+    """Re-orthonormalize ``rotation`` and turn it by the smallest rotation taking ``R n_B`` to ``n_A``.
+
+    One Newton-Schulz step ``R (3 I - R^T R) / 2`` squares the distance from SO(3); the aligning
+    rotation is Rodrigues' formula for the axis ``m x n``, ``I + [c] + [c]^2 / (1 + m . n)``.
+    """
+    eye = jnp.eye(3, dtype=rotation.dtype)
+    rotation = 0.5 * rotation @ (3.0 * eye - rotation.T @ rotation)
+    m = rotation @ n_moving
+    c = cross(m, n_fixed)
+    d = dot(m, n_fixed)
+    hat = jnp.stack([cross(c, e) for e in eye], axis=-1)  # [c]_x
+    ok = d > -0.5  # a correction of more than 120 degrees is not a drift: leave it for the checks
+    turn = eye + hat + hat @ hat / jnp.where(ok, 1.0 + d, 1.0)
+    return jnp.where(ok, turn, eye) @ rotation
+
+
+def _projector(fixed_surface: Surface, moving_surface: Surface, oa: int, ob: int) -> Callable:
+    def put_back(y: tuple[Array, Array, Array]) -> tuple[Array, Array, Array]:
+        xa = project(fixed_surface, y[0], "fixed_surface")
+        xb = project(moving_surface, y[1], "moving_surface")
+        na = unit_normal(fixed_surface, xa, oa, "fixed_surface")
+        nb = unit_normal(moving_surface, xb, ob, "moving_surface")
+        return xa, xb, _align(y[2], nb, na)
+
+    return put_back
+
+
+def _check_start(fixed_surface: Surface, moving_surface: Surface, c: AmbientContact, ga: _Local, gb: _Local) -> None:
+    """Eager checks of an :class:`AmbientContact` start (tier 2); the messages name the argument."""
+    tol = 100.0 * float(np.sqrt(_checks.machine_eps(c.rotation.dtype)))
+    for surface, x, name in ((fixed_surface, c.point_fixed, "point_fixed"), (moving_surface, c.point_moving,
+                                                                              "point_moving")):
+        if is_implicit(surface):
+            value = float(np.asarray(surface.f(x)))
+            if not abs(value) <= tol:
+                raise ValueError(f"`contact0.{name}` = {np.asarray(x)} is not on its surface: f = {value:.3g} "
+                                 f"(expected |f| <= {tol:.1g}).")
+    r = np.asarray(c.rotation)
+    off = float(np.max(np.abs(r.T @ r - np.eye(3))))
+    if not off <= tol or not np.linalg.det(r) > 0:
+        raise ValueError(f"`contact0.rotation` must be a rotation matrix (R^T R = I, det R = +1); "
+                         f"max |R^T R - I| = {off:.3g}, det = {float(np.linalg.det(r)):.3g}.")
+    mismatch = float(np.linalg.norm(r @ np.asarray(gb.frame[:, 2]) - np.asarray(ga.frame[:, 2])))
+    if not mismatch <= tol:
+        raise ValueError(
+            f"`contact0.rotation` does not make the normals coincide: |R n_B - n_A| = {mismatch:.3g} "
+            f"(n_A = {np.asarray(ga.frame[:, 2])}, out of A; R n_B = {r @ np.asarray(gb.frame[:, 2])}, B's normal "
+            "into B carried into A). Check the orientations and the rotation."
+        )
+
+
+def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, omega, duration,
+                 steps: int, *, fixed_orientation: int = 1, moving_orientation: int = -1,
+                 omega_coordinates: str = "fixed", substeps: int = 1, slip=None) -> Motion:
+    r"""Roll (and slide) B on A under a given :math:`\omega(t)`, in ambient coordinates (no chart frame).
+
+    The drive behind :func:`rolljax.roll_forward` for an :class:`~rolljax.AmbientContact` or an
+    :class:`~rolljax.ImplicitSurface`; see the module docstring for the equations.  Arguments as
+    for :func:`rolljax.roll_forward`, except that ``contact0`` is an
+    :class:`~rolljax.AmbientContact` (a :class:`~rolljax.ContactPoint` of two charts is turned
+    into one by :func:`rolljax.contact_pose`), and ``omega_coordinates="contact"`` means the
+    tangent frame of :class:`~rolljax.RelativeCurvature` (on a level set one built from the
+    normal alone, so use ``"fixed"`` there unless only the spin component matters).
+
+    Returns:
+        A :class:`Motion`.
+
+    Raises:
+        ValueError: as :func:`rolljax.roll_forward`; also when ``contact0``'s points are not on their
+            surfaces or its rotation does not make the normals coincide (eager calls).
+
+    Example:
+        >>> import jax.numpy as jnp, rolljax
+        >>> from rolljax import surfaces
+        >>> ball, ground = surfaces.implicit_sphere(0.5), surfaces.implicit_plane()
+        >>> c0 = rolljax.AmbientContact(jnp.zeros(3), jnp.array([0.0, 0.0, -0.5]), jnp.eye(3))
+        >>> m = rolljax.roll_forward(ground, ball, c0, jnp.array([0.0, 2.0, 0.0]), duration=1.0, steps=20)
+        >>> [round(float(x), 4) + 0.0 for x in m.translation[-1]]  # centre velocity r omega x e_z = (1, 0, 0)
+        [1.0, 0.0, 0.5]
+    """
+    from ._contact_geometry import ContactPoint, _check_surfaces, contact_pose
+
+    oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+    if omega_coordinates not in OMEGA_COORDINATES:
+        raise ValueError(f"`omega_coordinates` must be one of {OMEGA_COORDINATES}, got {omega_coordinates!r}.")
+    check_steps(steps, substeps)
+    if isinstance(contact0, ContactPoint):
+        rotation, _ = contact_pose(fixed_surface, moving_surface, contact0, fixed_orientation=oa,
+                                   moving_orientation=ob)
+        contact0 = AmbientContact(contact0.uv_fixed, contact0.uv_moving, rotation)
+    c0 = _as_ambient_contact(contact0, fixed_surface, moving_surface)
+    dtype = c0.rotation.dtype
+    omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), dtype)
+    slip_fn, slip_value = _checks.split_time_function(jnp.zeros(3) if slip is None else slip, "slip", (3,), dtype)
+    if _checks.is_concrete(c0):  # fail fast, before compiling the integrator
+        ga0, gb0, rel0 = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
+        _ambient_geometry(fixed_surface, moving_surface, c0, oa, ob, "contact0")  # regular charts
+        _check_start(fixed_surface, moving_surface, c0, ga0, gb0)
+        if bool(_is_singular(rel0)):
+            raise ValueError(_singular_message(rel0, "at the initial contact"))
+    motion = _checks.call_cached(_roll_ambient, tuple(range(8)), fixed_surface, moving_surface, omega_fn, slip_fn,
+                                 oa, ob, omega_coordinates == "fixed", (int(steps), int(substeps)), c0,
+                                 jnp.asarray(duration, dtype), omega_value, slip_value)
+    _raise_if_bad(motion, (fixed_surface, moving_surface), (oa, ob))
+    return motion
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3))
+def _start(fixed_surface: Surface, moving_surface: Surface, oa: int, ob: int,
+           c0: AmbientContact) -> tuple[_Local, _Local, RelativeCurvature]:
+    ga = _local(fixed_surface, c0.point_fixed, oa, "fixed_surface")
+    gb = _local(moving_surface, c0.point_moving, ob, "moving_surface")
+    return ga, gb, _relative_q(ga, gb, _frame_rotation(ga, gb, c0.rotation))
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7))
+def _roll_ambient(fixed_surface: Surface, moving_surface: Surface, omega_fn: Callable | None,
+                  slip_fn: Callable | None, oa: int, ob: int, in_fixed: bool, steps: tuple[int, int],
+                  c0: AmbientContact, duration: Array, omega_value: Array, slip_value: Array) -> Motion:
+    omega = time_function(omega_fn if omega_fn is not None else omega_value, "omega", (3,))
+    slip = time_function(slip_fn if slip_fn is not None else slip_value, "slip", (3,))
+    put_back = _projector(fixed_surface, moving_surface, oa, ob)
+
+    def evaluate(t: Array, y: tuple[Array, Array, Array]) -> _Out:
+        ga = _local(fixed_surface, y[0], oa, "fixed_surface")
+        gb = _local(moving_surface, y[1], ob, "moving_surface")
+        w = omega(t)
+        return ambient_rates(ga, gb, y[2], w if in_fixed else ga.frame @ w, slip(t))
+
+    y0 = put_back((c0.point_fixed, c0.point_moving, c0.rotation))
+    times, (xa, xb, rotation), out = integrate(evaluate, lambda o: o.rates, y0, duration, steps[0], steps[1],
+                                               project=put_back)
+    ga, gb = out.ga, out.gb
+    speed = norm(out.velocity)
+    moving = speed > 0
+    direction = jnp.where(moving[:, None], out.velocity / jnp.where(moving, speed, 1.0)[:, None], 0.0)
+    translation = ga.point - jnp.einsum("nij,nj->ni", rotation, gb.point)
+    return Motion(times, rotation, translation, out.omega, ga.point, gb.point, ga.frame[:, :, 2], out.velocity,
+                  speed, direction, out.slip, out.rcond, regular_samples(ga, gb), xa, xb)
+
+
+def _raise_if_bad(motion: Motion, surfaces: tuple, orientations: tuple[int, int]) -> None:
+    """Eager value checks of a concrete motion (tier 2 of :mod:`rolljax._checks`); no-op under tracing."""
+    if not _checks.is_concrete(motion):
+        return
+    raise_if_chart_singular(motion.time, motion.regular, motion.normal, motion.rotation, motion.coordinates_fixed,
+                            motion.coordinates_moving, surfaces, orientations)
+    fields = (motion.rotation.reshape(len(motion.time), -1), motion.coordinates_fixed, motion.coordinates_moving)
+    bad = ~np.all(np.concatenate([np.isfinite(np.asarray(x)) for x in fields], axis=1), axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        if i == 0:
+            raise ValueError("the motion is not finite at t = 0: the initial contact or the input is not finite.")
+        raise ValueError(
+            f"the motion is not finite from sample {i} (t = {float(motion.time[i])!r}); at the last finite sample "
+            f"the relative curvature has rcond = {float(motion.rcond[i - 1]):.3g}. Between the two the motion reached "
+            "a singular relative curvature (a line or patch contact), a point where grad f vanishes, or omega(t) "
+            "or slip(t) is not finite. Check the motion, or use more steps to locate it."
+        )

@@ -1,0 +1,80 @@
+r"""The one fixed-step integrator behind every drive: classical RK4 in ``lax.scan``.
+
+A drive supplies ``evaluate(t, y)``, a pytree of everything wanted at a point (its rates,
+its geometry), ``rhs(out)``, the state's derivative read from that pytree (same structure
+as ``y``), and optionally ``project(y)``, applied after every step to put the state back on
+its constraint set (contact points onto their surfaces, the rotation onto SO(3)).  The state
+``y`` is any pytree of arrays.
+
+Sampling.  The four stages run in a ``fori_loop``, so ``evaluate`` is traced once; the
+samples are the first stages, kept with a ``where``, and a last scan iteration with step 0
+samples the end point.  ``evaluate`` is rematerialised (``jax.checkpoint``) in reverse mode
+instead of saving its residuals, at the cost of one more forward pass.
+
+The method is jitted, vmapped and differentiated in forward and reverse mode; the error of
+the state is O(h^4) with ``h = duration / (steps * substeps)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import jax
+import jax.numpy as jnp
+
+Array = jax.Array
+PyTree = Any
+
+_tree = jax.tree_util
+
+
+def integrate(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callable[[PyTree], PyTree], y0: PyTree,
+              duration: Array, steps: int, substeps: int, project: Callable[[PyTree], PyTree] | None = None
+              ) -> tuple[Array, PyTree, PyTree]:
+    """Integrate ``dy/dt = rhs(evaluate(t, y))`` from ``y0`` over ``[0, duration]``.
+
+    Returns ``(times (n,), states, outs)`` with ``n = steps + 1``: ``states`` is ``y`` stacked
+    along a new leading axis, ``outs`` the pytree ``evaluate(times[i], states[i])`` stacked the
+    same way.
+    """
+    evaluate = jax.checkpoint(evaluate)  # reverse mode: recompute the stages instead of storing them
+    leaves = _tree.tree_leaves(y0)
+    dtype = jnp.result_type(*leaves)
+    h = jnp.asarray(duration, dtype) / (steps * substeps)
+    node = jnp.array([0.0, 0.5, 0.5, 1.0], dtype)
+    weight = jnp.array([1.0, 2.0, 2.0, 1.0], dtype) / 6.0
+    blank = _tree.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(evaluate, h, y0))
+    zeros = _tree.tree_map(jnp.zeros_like, y0)
+
+    def axpy(a: Array, x: PyTree, y: PyTree) -> PyTree:
+        return _tree.tree_map(lambda u, v: v + a * u, x, y)
+
+    def keep_first(index: Array, kept: PyTree, new: PyTree) -> PyTree:
+        return _tree.tree_map(lambda old, x: jnp.where(index == 0, x, old), kept, new)
+
+    def rk4(t: Array, y: PyTree, h: Array) -> tuple[PyTree, PyTree]:
+        def stage(i: Array, carry: tuple[PyTree, PyTree, PyTree]) -> tuple[PyTree, PyTree, PyTree]:
+            k, acc, kept = carry
+            out = evaluate(t + node[i] * h, axpy(node[i] * h, k, y))
+            k = rhs(out)
+            return k, axpy(weight[i], k, acc), keep_first(i, kept, out)
+
+        _, acc, kept = jax.lax.fori_loop(0, 4, stage, (zeros, zeros, blank))
+        y_next = axpy(h, acc, y)
+        return (y_next if project is None else project(y_next)), kept
+
+    def step(y: PyTree, i: Array) -> tuple[PyTree, tuple[PyTree, PyTree]]:
+        t = i * (h * substeps)
+        hi = jnp.where(i < steps, h, jnp.zeros_like(h))  # the extra last iteration only samples
+
+        def sub(j: Array, carry: tuple[PyTree, PyTree]) -> tuple[PyTree, PyTree]:
+            yy, kept = carry
+            yy, out = rk4(t + j * hi, yy, hi)
+            return yy, keep_first(j, kept, out)
+
+        y_next, kept = jax.lax.fori_loop(0, substeps, sub, (y, blank))
+        return y_next, (y, kept)
+
+    times = jnp.arange(steps + 1, dtype=dtype) * (h * substeps)
+    _, (ys, outs) = jax.lax.scan(step, y0, jnp.arange(steps + 1, dtype=dtype))
+    return times, ys, outs
