@@ -107,7 +107,7 @@ from . import _checks
 from ._contact import Contact, _check_contact, kinematics_unchecked
 from ._motion import Sigma, sigma_function, state_rates
 from ._series import derivative_series, expand_mask, ode_series, shift_series
-from ._vector import vee
+from ._so3 import vee
 
 Array = jax.Array
 

@@ -50,20 +50,6 @@ def unit(v: jax.Array, degenerate: jax.Array) -> jax.Array:
     return jnp.where(degenerate[..., None], jnp.nan, v / safe[..., None])
 
 
-def vee(m: jax.Array) -> jax.Array:
-    """The axial vector of the skew part of ``m`` (last two axes): ``vee(skew(w)) = w``."""
-    return 0.5 * jnp.stack([m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1)
-
-
-def skew(w: jax.Array) -> jax.Array:
-    """The matrix ``[w]_x`` with ``[w]_x @ v = w x v``."""
-    z = jnp.zeros_like(w[..., 0])
-    wx, wy, wz = w[..., 0], w[..., 1], w[..., 2]
-    return jnp.stack(
-        [jnp.stack([z, -wz, wy], -1), jnp.stack([wz, z, -wx], -1), jnp.stack([-wy, wx, z], -1)], -2
-    )
-
-
 # --- 3-vectors as tuples of components --------------------------------------------
 # The hot kernels (frame, invariants, omega) keep every 3-vector as a tuple of three
 # arrays of the batch's shape and stack only their outputs.  Under ``vmap`` this

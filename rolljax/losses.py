@@ -30,7 +30,8 @@ from . import _checks
 from ._arclength import arc_length
 from ._contact import Contact, Kinematics, _check_contact, kinematics_unchecked
 from ._curve import Curve
-from ._vector import dot, norm, vee
+from ._so3 import vee
+from ._vector import dot, norm
 
 Array = jax.Array
 

@@ -18,24 +18,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from helpers import assert_rel
+from scipy.spatial.transform import Rotation
 
 import rolljax
 from rolljax import examples, paths, surfaces
+from rolljax._so3 import hat
 
 TOL = 1e-8  # contact paths and pose after the round trip
 EXACT = 1e-10  # identities that hold at every sample up to rounding
-
-
-def _skew(w):
-    return jnp.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
-def _expm_so3(rotvec):
-    """Rodrigues' formula for exp([rotvec]_x)."""
-    rotvec = np.asarray(rotvec, dtype=float)
-    angle = np.linalg.norm(rotvec)
-    k = np.asarray(_skew(rotvec / angle))
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
 
 
 def _lookup(values, dt):
@@ -205,7 +195,7 @@ def _slip_and_frames(case, traj):
         x_b = case.moving_surface(uv_b)  # B's material point at the contact, in B's coordinates
         n_a = rolljax.surface_normal(case.fixed_surface, uv_a, case.fixed_orientation)
         n_b = rolljax.surface_normal(case.moving_surface, uv_b, case.moving_orientation)
-        return (d_rot @ x_b + d_trans, d_rot @ rot.T - _skew(omega), rot @ n_b - n_a,
+        return (d_rot @ x_b + d_trans, d_rot @ rot.T - hat(omega), rot @ n_b - n_a,
                 rot @ x_b + trans - case.fixed_surface(uv_a))
 
     return jax.jit(jax.vmap(one))(traj.uv_fixed, traj.uv_moving, traj.angle, traj.uv_fixed_rate,
@@ -333,7 +323,8 @@ def test_ball_rolled_around_a_circle_returns_with_the_known_net_rotation():
             np.testing.assert_allclose(traj.omega @ jnp.array([0.0, 0.0, 1.0]), 0.0, atol=1e-12)  # no spin
             axis = -np.array([rho, 0.0, r]) / np.hypot(rho, r)
             net = np.asarray(traj.rotation[-1] @ traj.rotation[0].T)
-            np.testing.assert_allclose(net, _expm_so3(2 * np.pi * np.sqrt(1 + (rho / r) ** 2) * axis), atol=1e-8)
+            turn = Rotation.from_rotvec(2 * np.pi * np.sqrt(1 + (rho / r) ** 2) * axis).as_matrix()  # scipy's exp
+            np.testing.assert_allclose(net, turn, atol=1e-8)
             points_b = jax.vmap(surfaces.sphere(r))(traj.uv_moving) / r
             np.testing.assert_allclose(points_b @ (traj.rotation[0].T @ axis), r / np.hypot(rho, r), atol=1e-8)
             if rho != 2.0:  # the closed case: identity, and the ball's contact point is back

@@ -34,7 +34,8 @@ def _integrate_rigid_body(contact, state0, sigma, omega_fn, times):
         s, R, T = y[:2], y[2:11].reshape(3, 3), y[11:]
         w = omega_fn(s, sg)
         pa = rolljax.darboux_frame(contact.fixed, s[0]).point
-        return jnp.concatenate([rolljax.contact_rates(contact, s, sg), (rolljax._vector.skew(w) @ R).ravel(), jnp.cross(w, T - pa)])
+        dR = rolljax._so3.hat(w) @ R  # the spatial angular velocity: dR/dt = [omega]_x R
+        return jnp.concatenate([rolljax.contact_rates(contact, s, sg), dR.ravel(), jnp.cross(w, T - pa)])
 
     def rhs(t, y):
         return np.asarray(rhs_jax(jnp.asarray(y), float(sigma(t))))

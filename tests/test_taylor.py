@@ -28,6 +28,7 @@ from helpers import assert_rel
 import rolljax
 from rolljax import examples, paths, surfaces
 from rolljax._series import ode_series as _ode_series
+from rolljax._so3 import hat
 
 RTOL_METHODS = 1e-9  # Taylor mode against the reference
 RTOL_CLOSED = 1e-10  # against closed forms
@@ -116,11 +117,7 @@ def test_values_are_the_kinematics():
     assert_rel(d.translation[0], kin.translation, 1e-13)
     assert_rel(d.state[1], kin.rates, 1e-13)
     # Rotation rate and omega agree: dR/dt = [omega]_x R, eq. (16).
-    assert_rel(d.rotation[1], _skew(d.omega[0]) @ d.rotation[0], 1e-12)
-
-
-def _skew(w):
-    return jnp.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    assert_rel(d.rotation[1], hat(d.omega[0]) @ d.rotation[0], 1e-12)
 
 
 # ---- 2. Closed forms ---------------------------------------------------------------------------
