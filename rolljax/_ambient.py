@@ -43,7 +43,14 @@ from ._contact_geometry import (
     _relative_q,
     _singular_message,
 )
-from ._drive import OMEGA_COORDINATES, check_steps, raise_if_chart_singular, regular_samples, time_function
+from ._drive import (
+    OMEGA_COORDINATES,
+    check_steps,
+    raise_if_chart_singular,
+    regular_samples,
+    stage_ok,
+    time_function,
+)
 from ._integrate import integrate
 from ._surface import is_implicit, project, unit_normal
 from ._vector import cross, dot, norm
@@ -249,15 +256,16 @@ def _roll_ambient(fixed_surface: Surface, moving_surface: Surface, omega_fn: Cal
         return ambient_rates(ga, gb, y[2], w if in_fixed else ga.frame @ w, slip(t))
 
     y0 = put_back((c0.point_fixed, c0.point_moving, c0.rotation))
-    times, (xa, xb, rotation), out = integrate(evaluate, lambda o: o.rates, y0, duration, steps[0], steps[1],
-                                               project=put_back)
+    times, (xa, xb, rotation), out, ok = integrate(evaluate, lambda o: o.rates, y0, duration, steps[0], steps[1],
+                                                   project=put_back, stage_ok=lambda a, b: stage_ok((a.ga, a.gb),
+                                                                                                    (b.ga, b.gb)))
     ga, gb = out.ga, out.gb
     speed = norm(out.velocity)
     moving = speed > 0
     direction = jnp.where(moving[:, None], out.velocity / jnp.where(moving, speed, 1.0)[:, None], 0.0)
     translation = ga.point - jnp.einsum("nij,nj->ni", rotation, gb.point)
     return Motion(times, rotation, translation, out.omega, ga.point, gb.point, ga.frame[:, :, 2], out.velocity,
-                  speed, direction, out.slip, out.rcond, regular_samples(ga, gb), xa, xb)
+                  speed, direction, out.slip, out.rcond, regular_samples(ga, gb, ok), xa, xb)
 
 
 def _raise_if_bad(motion: Motion, surfaces: tuple, orientations: tuple[int, int]) -> None:

@@ -196,6 +196,11 @@ def arc_length_inverse(curve: Curve, t0: Array, s: Array, iterations: int = 8, p
     _checks.static_int(iterations, "iterations")
     t0 = _checks.as_float_scalar(t0, "t0")
     s = _checks.as_float_scalar(s, "s")
+    _breaks(curve)  # checked here, outside the compiled function
+    return _checks.call_cached(_inverse_jit, (0, 3, 4, 5), curve, t0, s, int(iterations), int(panels), int(nodes))
+
+
+def _inverse(curve: Curve, t0: Array, s: Array, iterations: int, panels: int, nodes: int) -> Array:
     t = t0 + s / speed(curve, t0)
 
     def newton(_, t):
@@ -208,6 +213,11 @@ def arc_length_inverse(curve: Curve, t0: Array, s: Array, iterations: int = 8, p
     # iterations gives the same numbers but traces 8 quadratures per derivative, which
     # multiplies the compile time of a fit's loss.
     return t_star - (_length(curve, t0, t_star, panels, nodes) - s) / jax.lax.stop_gradient(speed(curve, t_star))
+
+
+# Jitted with the curve static: an eager call compiles its Newton loop once per curve and options (a
+# fresh loop body per call would compile anew); under an outer transformation it is inlined.
+_inverse_jit = jax.jit(_inverse, static_argnums=(0, 3, 4, 5))
 
 
 def paired_states(contact, state0: Array, s: Array, iterations: int = 8, panels: int = 16, nodes: int = 8) -> Array:
@@ -242,15 +252,21 @@ def paired_states(contact, state0: Array, s: Array, iterations: int = 8, panels:
 
     state0 = as_state(state0, "state0")
     s = jnp.asarray(s, state0.dtype)
+    if s.ndim > 1:
+        raise ValueError(f"`s` must be a scalar or have shape (n,), got shape {s.shape}.")
+    _checks.static_int(iterations, "iterations")
+    _check_quadrature(panels, nodes)
+    return _checks.call_cached(_paired_jit, (0, 3, 4, 5), contact, state0, s, int(iterations), int(panels), int(nodes))
 
+
+def _paired(contact, state0: Array, s: Array, iterations: int, panels: int, nodes: int) -> Array:
     def one(sk: Array) -> Array:
         return jnp.stack([
             arc_length_inverse(contact.fixed, state0[0], sk, iterations, panels, nodes),
             arc_length_inverse(contact.moving, state0[1], sk, iterations, panels, nodes),
         ])
 
-    if s.ndim == 0:
-        return one(s)
-    if s.ndim != 1:
-        raise ValueError(f"`s` must be a scalar or have shape (n,), got shape {s.shape}.")
-    return jax.vmap(one)(s)
+    return one(s) if s.ndim == 0 else jax.vmap(one)(s)
+
+
+_paired_jit = jax.jit(_paired, static_argnums=(0, 3, 4, 5))

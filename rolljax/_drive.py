@@ -42,9 +42,26 @@ def chart_ok(g: LocalGeometry) -> Array:
     return g.regular & ~(g.conditioning <= np.sqrt(_checks.machine_eps(g.conditioning.dtype)))
 
 
-def regular_samples(ga: LocalGeometry, gb: LocalGeometry) -> Array:
-    """Both charts usable and both normals continuous, from the first sample on (see ForwardTrajectory)."""
-    return continuity(ga.frame[..., 2], chart_ok(ga)) & continuity(gb.frame[..., 2], chart_ok(gb))
+def stage_ok(first: tuple[LocalGeometry, LocalGeometry], stage: tuple[LocalGeometry, LocalGeometry]) -> Array:
+    """For the integrator's ``stage_ok``: both charts usable at an RK4 stage, neither normal reversed since
+    the step's first stage (a stage that steps over a pole, which the samples alone may not show)."""
+    ok = jnp.ones((), bool)
+    for g0, g in zip(first, stage):
+        ok = ok & chart_ok(g) & ~(dot(g0.frame[:, 2], g.frame[:, 2]) <= 0)
+    return ok
+
+
+def regular_samples(ga: LocalGeometry, gb: LocalGeometry, steps_ok: Array | None = None) -> Array:
+    """Both charts usable and both normals continuous, from the first sample on (see ForwardTrajectory).
+
+    ``steps_ok`` (from the integrator, :func:`stage_ok`) marks the samples after a step whose stages
+    went wrong.
+    """
+    ok = continuity(ga.frame[..., 2], chart_ok(ga)) & continuity(gb.frame[..., 2], chart_ok(gb))
+    if steps_ok is None:
+        return ok
+    after_bad_step = jnp.concatenate([jnp.zeros((1,), bool), ~steps_ok[:-1]])
+    return ok & (jnp.cumsum(after_bad_step) == 0)
 
 
 def check_steps(steps: int, substeps: int) -> None:
@@ -78,15 +95,16 @@ def raise_if_chart_singular(time: Array, regular: Array, normal: Array, rotation
     i = int(np.argmax(~regular))
     n_a = np.asarray(normal)
     n_b = np.einsum("nji,nj->ni", np.asarray(rotation), n_a)
-    name, uv = "moving_surface", moving
+    culprits = []  # (clearly singular at sample i, conditioning there, name, coordinates)
     for k, (which, coordinates, n) in enumerate((("fixed_surface", fixed, n_a), ("moving_surface", moving, n_b))):
         if is_implicit(surfaces[k]):
             continue
         g = local_geometry(surfaces[k], jnp.asarray(coordinates[i]), orientations[k], which)
         reversed_ = i > 0 and float(np.dot(n[i], n[i - 1])) <= 0
-        if not bool(chart_ok(g)) or not np.all(np.isfinite(n[i])) or reversed_:
-            name, uv = which, coordinates
-            break
+        clear = not bool(chart_ok(g)) or not np.all(np.isfinite(n[i])) or reversed_
+        culprits.append((not clear, float(np.nan_to_num(g.conditioning, nan=0.0)), which, coordinates))
+    # the chart seen to fail at the sample, else (it failed at a stage between samples) the worse conditioned
+    _, _, name, uv = min(culprits, key=lambda c: c[:2])
     where = (f" (reached at sample {i}, t = {float(time[i])!r}: the chart's Jacobian lost rank or its normal "
              "reversed there)")
     raise ValueError(_chart_message(name, np.asarray(uv[i]), where))

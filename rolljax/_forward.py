@@ -68,7 +68,14 @@ from ._contact_geometry import (
     _rot2,
     _singular_message,
 )
-from ._drive import OMEGA_COORDINATES, check_steps, raise_if_chart_singular, regular_samples, time_function
+from ._drive import (
+    OMEGA_COORDINATES,
+    check_steps,
+    raise_if_chart_singular,
+    regular_samples,
+    stage_ok,
+    time_function,
+)
 from ._integrate import integrate
 from ._surface import is_implicit
 from ._vector import norm
@@ -126,11 +133,12 @@ class ForwardTrajectory(NamedTuple):
     uv_moving_rate: Array
     angle_rate: Array
     rcond: Array
-    point_fixed: Array
-    point_moving: Array
-    normal: Array
-    slip: Array
-    regular: Array
+    # the fields every drive's trajectory has; defaults keep the fourteen-field constructor working
+    point_fixed: Array | None = None
+    point_moving: Array | None = None
+    normal: Array | None = None
+    slip: Array | None = None
+    regular: Array | None = None
 
 
 # ----------------------------------------------------------------------------- rates of the state
@@ -185,7 +193,11 @@ def _as_rhs(rates: _Rates, with_fixed: bool) -> Array:
     return jnp.concatenate(parts + [rates.d_uv_moving, rates.d_angle[None]])
 
 
-def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates) -> ForwardTrajectory:
+def _stage_ok(first: tuple, out: tuple) -> Array:
+    return stage_ok(first[1:], out[1:])
+
+
+def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates, steps_ok: Array) -> ForwardTrajectory:
     rotation, translation = jax.vmap(_pose)(ga, gb, ys[:, 4])
     speed = norm(rates.velocity)
     moving = speed > 0
@@ -193,7 +205,7 @@ def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates) 
     return ForwardTrajectory(
         times, ys[:, 0:2], ys[:, 2:4], ys[:, 4], rotation, translation, rates.omega, rates.velocity, speed,
         direction, rates.d_uv_fixed, rates.d_uv_moving, rates.d_angle, rates.rcond, ga.point, gb.point,
-        ga.frame[:, :, 2], rates.slip, regular_samples(ga, gb),
+        ga.frame[:, :, 2], rates.slip, regular_samples(ga, gb, steps_ok),
     )
 
 
@@ -332,9 +344,9 @@ def _roll_forward(fixed_surface: Surface, moving_surface: Surface, omega_fn: Cal
         slip_frame = ga.frame[:, :2].T @ slip(t)
         return _forward_rates(ga, gb, y[4], ga.frame.T @ w if in_fixed else w, slip_frame), ga, gb
 
-    times, ys, (rates, ga, gb) = integrate(evaluate, lambda out: _as_rhs(out[0], True), y0, duration,
-                                           steps, substeps)
-    return _trajectory(times, ys, ga, gb, rates)
+    times, ys, (rates, ga, gb), ok = integrate(evaluate, lambda out: _as_rhs(out[0], True), y0, duration,
+                                               steps, substeps, stage_ok=_stage_ok)
+    return _trajectory(times, ys, ga, gb, rates, ok)
 
 
 def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool, surfaces: tuple, orientations: tuple[int, int]
@@ -483,7 +495,7 @@ def _roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mo
                 spin_value: Array) -> ForwardTrajectory:
     spin = spin_fn if spin_fn is not None else spin_value
     _, _, path, evaluate = _along_problem(fixed_surface, fixed_path, moving_surface, spin, oa, ob)
-    times, ys, (rates, ga, gb) = integrate(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,
-                                            steps, substeps)
+    times, ys, (rates, ga, gb), ok = integrate(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,
+                                               steps, substeps, stage_ok=_stage_ok)
     full = jnp.concatenate([jax.vmap(path)(times), ys], axis=1)
-    return _trajectory(times, full, ga, gb, rates)
+    return _trajectory(times, full, ga, gb, rates, ok)

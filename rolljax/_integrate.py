@@ -29,13 +29,16 @@ _tree = jax.tree_util
 
 
 def integrate(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callable[[PyTree], PyTree], y0: PyTree,
-              duration: Array, steps: int, substeps: int, project: Callable[[PyTree], PyTree] | None = None
-              ) -> tuple[Array, PyTree, PyTree]:
+              duration: Array, steps: int, substeps: int, project: Callable[[PyTree], PyTree] | None = None,
+              stage_ok: Callable[[PyTree, PyTree], Array] | None = None) -> tuple[Array, PyTree, PyTree, Array]:
     """Integrate ``dy/dt = rhs(evaluate(t, y))`` from ``y0`` over ``[0, duration]``.
 
-    Returns ``(times (n,), states, outs)`` with ``n = steps + 1``: ``states`` is ``y`` stacked
-    along a new leading axis, ``outs`` the pytree ``evaluate(times[i], states[i])`` stacked the
-    same way.
+    Returns ``(times (n,), states, outs, ok (n,))`` with ``n = steps + 1``: ``states`` is ``y``
+    stacked along a new leading axis, ``outs`` the pytree ``evaluate(times[i], states[i])`` stacked
+    the same way, and ``ok[i]`` whether ``stage_ok(first, out)`` held for every stage ``out`` of the
+    RK4 steps from sample ``i`` to ``i + 1`` (``first`` the output at the first stage of the same
+    step; all True without ``stage_ok``).  A drive uses it to see what happens between samples, such as a chart's normal
+    reversing at a stage that steps over a pole.
     """
     evaluate = jax.checkpoint(evaluate)  # reverse mode: recompute the stages instead of storing them
     leaves = _tree.tree_leaves(y0)
@@ -52,29 +55,33 @@ def integrate(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callable[[PyTree
     def keep_first(index: Array, kept: PyTree, new: PyTree) -> PyTree:
         return _tree.tree_map(lambda old, x: jnp.where(index == 0, x, old), kept, new)
 
-    def rk4(t: Array, y: PyTree, h: Array) -> tuple[PyTree, PyTree]:
-        def stage(i: Array, carry: tuple[PyTree, PyTree, PyTree]) -> tuple[PyTree, PyTree, PyTree]:
-            k, acc, kept = carry
+    def check(first: PyTree, out: PyTree) -> Array:
+        return jnp.ones((), bool) if stage_ok is None else jnp.asarray(stage_ok(first, out), bool)
+
+    def rk4(t: Array, y: PyTree, h: Array, ok: Array) -> tuple[PyTree, PyTree, Array]:
+        def stage(i: Array, carry: tuple) -> tuple:
+            k, acc, first, ok = carry
             out = evaluate(t + node[i] * h, axpy(node[i] * h, k, y))
             k = rhs(out)
-            return k, axpy(weight[i], k, acc), keep_first(i, kept, out)
+            first = keep_first(i, first, out)  # this step's first stage, against which the others are checked
+            return k, axpy(weight[i], k, acc), first, ok & check(first, out)
 
-        _, acc, kept = jax.lax.fori_loop(0, 4, stage, (zeros, zeros, blank))
+        _, acc, first, ok = jax.lax.fori_loop(0, 4, stage, (zeros, zeros, blank, ok))
         y_next = axpy(h, acc, y)
-        return (y_next if project is None else project(y_next)), kept
+        return (y_next if project is None else project(y_next)), first, ok
 
-    def step(y: PyTree, i: Array) -> tuple[PyTree, tuple[PyTree, PyTree]]:
+    def step(y: PyTree, i: Array) -> tuple[PyTree, tuple[PyTree, PyTree, Array]]:
         t = i * (h * substeps)
         hi = jnp.where(i < steps, h, jnp.zeros_like(h))  # the extra last iteration only samples
 
-        def sub(j: Array, carry: tuple[PyTree, PyTree]) -> tuple[PyTree, PyTree]:
-            yy, kept = carry
-            yy, out = rk4(t + j * hi, yy, hi)
-            return yy, keep_first(j, kept, out)
+        def sub(j: Array, carry: tuple) -> tuple:
+            yy, kept, ok = carry
+            yy, out, ok = rk4(t + j * hi, yy, hi, ok)
+            return yy, keep_first(j, kept, out), ok
 
-        y_next, kept = jax.lax.fori_loop(0, substeps, sub, (y, blank))
-        return y_next, (y, kept)
+        y_next, kept, ok = jax.lax.fori_loop(0, substeps, sub, (y, blank, jnp.ones((), bool)))
+        return y_next, (y, kept, ok)
 
     times = jnp.arange(steps + 1, dtype=dtype) * (h * substeps)
-    _, (ys, outs) = jax.lax.scan(step, y0, jnp.arange(steps + 1, dtype=dtype))
-    return times, ys, outs
+    _, (ys, outs, ok) = jax.lax.scan(step, y0, jnp.arange(steps + 1, dtype=dtype))
+    return times, ys, outs, ok

@@ -60,10 +60,11 @@ class Trajectory(NamedTuple):
     translation: Array
     omega: Array
     sigma: Array
-    point_fixed: Array
-    point_moving: Array
-    normal: Array
-    regular: Array
+    # the fields every drive's trajectory has; defaults keep the six-field constructor working
+    point_fixed: Array | None = None
+    point_moving: Array | None = None
+    normal: Array | None = None
+    regular: Array | None = None
 
 
 def sigma_function(sigma: Sigma) -> Callable[[Array], Array]:
@@ -94,7 +95,7 @@ def integrate_states(contact: Contact, state0: Array, sigma: Callable[[Array], A
     def rates(t: Array, y: Array) -> Array:
         return state_rates(contact, sigma, t, y)
 
-    times, states, _ = integrate(rates, lambda k: k, state0, duration, steps, substeps)
+    times, states, _, _ = integrate(rates, lambda k: k, state0, duration, steps, substeps)
     return times, states
 
 
@@ -254,7 +255,7 @@ def _rolling_errors(contact: Contact, omega: Callable | None, sigma: Callable | 
         return state_rates(contact, sigma_fn, t, s), cross(w, rotation.T).T, cross(w, translation - pa)
 
     y0 = (state0, kin0.rotation, kin0.translation)
-    times, ys, _ = integrate(rates, lambda k: k, y0, duration, steps, substeps)
+    times, ys, _, _ = integrate(rates, lambda k: k, y0, duration, steps, substeps)
 
     def errors(t: Array, s: Array, rotation: Array, translation: Array) -> tuple[Array, Array, Array]:
         kin = kinematics_unchecked(contact, s, sigma_fn(t))
