@@ -52,7 +52,8 @@ from ._drive import (
     time_function,
 )
 from ._integrate import integrate
-from ._surface import is_implicit, project, unit_normal
+from ._so3 import hat, rot_z
+from ._surface import coordinate_size, is_implicit, project, unit_normal
 from ._vector import cross, dot, norm
 
 Array = jax.Array
@@ -121,7 +122,7 @@ def ambient_rates(ga: _Local, gb: _Local, rotation: Array, omega: Array, slip: A
     v = _contact_velocity(rel, ga.frame.T @ omega, slip_frame)
     d_fixed = ga.coords @ v
     d_moving = gb.coords @ (q.T @ (v - slip_frame))
-    d_rotation = cross(omega, rotation.T).T  # [omega]_x R, column by column
+    d_rotation = hat(omega) @ rotation
     return _Out((d_fixed, d_moving, d_rotation), ga, gb, omega, tangent @ v, tangent @ slip_frame, rel.rcond)
 
 
@@ -136,14 +137,14 @@ def _align(rotation: Array, n_moving: Array, n_fixed: Array) -> Array:
     m = rotation @ n_moving
     c = cross(m, n_fixed)
     d = dot(m, n_fixed)
-    hat = jnp.stack([cross(c, e) for e in eye], axis=-1)  # [c]_x
+    k = hat(c)
     ok = d > -0.5  # a correction of more than 120 degrees is not a drift: leave it for the checks
-    turn = eye + hat + hat @ hat / jnp.where(ok, 1.0 + d, 1.0)
+    turn = eye + k + k @ k / jnp.where(ok, 1.0 + d, 1.0)
     return jnp.where(ok, turn, eye) @ rotation
 
 
 def _projector(fixed_surface: Surface, moving_surface: Surface, oa: int, ob: int) -> Callable:
-    def put_back(y: tuple[Array, Array, Array]) -> tuple[Array, Array, Array]:
+    def put_back(t: Array, y: tuple[Array, Array, Array]) -> tuple[Array, Array, Array]:
         xa = project(fixed_surface, y[0], "fixed_surface")
         xb = project(moving_surface, y[1], "moving_surface")
         na = unit_normal(fixed_surface, xa, oa, "fixed_surface")
@@ -255,17 +256,11 @@ def _roll_ambient(fixed_surface: Surface, moving_surface: Surface, omega_fn: Cal
         w = omega(t)
         return ambient_rates(ga, gb, y[2], w if in_fixed else ga.frame @ w, slip(t))
 
-    y0 = put_back((c0.point_fixed, c0.point_moving, c0.rotation))
+    y0 = put_back(jnp.zeros((), duration.dtype), (c0.point_fixed, c0.point_moving, c0.rotation))
     times, (xa, xb, rotation), out, ok = integrate(evaluate, lambda o: o.rates, y0, duration, steps[0], steps[1],
                                                    project=put_back, stage_ok=lambda a, b: stage_ok((a.ga, a.gb),
                                                                                                     (b.ga, b.gb)))
-    ga, gb = out.ga, out.gb
-    speed = norm(out.velocity)
-    moving = speed > 0
-    direction = jnp.where(moving[:, None], out.velocity / jnp.where(moving, speed, 1.0)[:, None], 0.0)
-    translation = ga.point - jnp.einsum("nij,nj->ni", rotation, gb.point)
-    return Motion(times, rotation, translation, out.omega, ga.point, gb.point, ga.frame[:, :, 2], out.velocity,
-                  speed, direction, out.slip, out.rcond, regular_samples(ga, gb, ok), xa, xb)
+    return _motion(times, rotation, out, ok, xa, xb)
 
 
 def _raise_if_bad(motion: Motion, surfaces: tuple, orientations: tuple[int, int]) -> None:
@@ -286,3 +281,111 @@ def _raise_if_bad(motion: Motion, surfaces: tuple, orientations: tuple[int, int]
             "a singular relative curvature (a line or patch contact), a point where grad f vanishes, or omega(t) "
             "or slip(t) is not finite. Check the motion, or use more steps to locate it."
         )
+
+
+# ----------------------------------------------------------------------------- a path on A with a spin
+
+
+def along_rates(ga: _Local, gb: _Local, rotation: Array, velocity: Array, spin: Array) -> _Out:
+    r"""The chart-free rates of B for a prescribed contact velocity on A (A's coordinates) and spin.
+
+    Eq. (16) read through (V): :math:`\omega = n\times\big((S_B - S_A)\,v\big) + \omega_z n`; nothing is
+    inverted, so a singular relative curvature (a line contact) is allowed.  B's contact moves with
+    :math:`R^\top v` and :math:`\dot R = [\omega]_\times R`.  ``rates[0]`` is zero (A's point is given).
+    """
+    q = _frame_rotation(ga, gb, rotation)
+    rel = _relative_q(ga, gb, q)
+    tangent = ga.frame[:, :2]
+    v = tangent.T @ velocity
+    r = rel.matrix @ v  # = omega_t x n
+    omega = ga.frame @ jnp.stack([-r[1], r[0], spin])
+    d_moving = gb.coords @ (q.T @ v)
+    rates = (d_moving, hat(omega) @ rotation)
+    return _Out(rates, ga, gb, omega, tangent @ v, jnp.zeros_like(velocity), rel.rcond)
+
+
+def roll_along_ambient(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
+                       point_moving0: Array, rotation0: Array, duration, steps: int, *, spin=0.0,
+                       fixed_orientation: int = 1, moving_orientation: int = -1, substeps: int = 1) -> Motion:
+    """The chart-free form of :func:`rolljax.roll_along` (which calls it when a body is a level set).
+
+    ``fixed_path(t)`` gives A's contact coordinates (``uv`` on a chart, a point on a level set, put
+    back on it); B's state is its contact point and rotation, as in :func:`rolljax.roll_forward`'s
+    chart-free form.
+    """
+    from ._contact_geometry import _check_surfaces
+    from ._drive import time_function as _tf
+
+    oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
+    _checks.check_callable(fixed_path, "fixed_path")
+    check_steps(steps, substeps)
+    xb0 = _checks.check_array_shape(point_moving0, "uv_moving0", (coordinate_size(moving_surface),))
+    if jnp.shape(rotation0) == ():  # an angle from the kernel's tangent frames
+        angle = _checks.as_float_scalar(rotation0, "angle0")
+        xa0 = jnp.asarray(fixed_path(jnp.zeros((), angle.dtype)), angle.dtype)
+        rotation0 = _checks.call_cached(_pose_from_angle, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob,
+                                        xa0, xb0.astype(angle.dtype), angle)
+    r0 = _checks.check_array_shape(rotation0, "angle0", (3, 3))
+    dtype = jnp.result_type(xb0, r0)
+    spin_fn, spin_value = _checks.split_time_function(spin, "spin", (), dtype)
+    _tf(spin_fn if spin_fn is not None else spin_value, "spin", ())
+    if _checks.is_concrete(xb0, r0):
+        xa0 = jnp.asarray(fixed_path(jnp.zeros((), dtype)), dtype)
+        c0 = _as_ambient_contact(AmbientContact(xa0, xb0, r0), fixed_surface, moving_surface, "the start")
+        ga0, gb0, _ = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
+        _ambient_geometry(fixed_surface, moving_surface, c0, oa, ob, "contact0")
+        _check_start(fixed_surface, moving_surface, c0, ga0, gb0)
+    motion = _checks.call_cached(_roll_along_ambient, tuple(range(7)), fixed_surface, fixed_path, moving_surface,
+                                 spin_fn, oa, ob, (int(steps), int(substeps)), xb0.astype(dtype), r0.astype(dtype),
+                                 jnp.asarray(duration, dtype), spin_value)
+    _raise_if_bad(motion, (fixed_surface, moving_surface), (oa, ob))
+    return motion
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3))
+def _pose_from_angle(fixed_surface: Surface, moving_surface: Surface, oa: int, ob: int, xa: Array, xb: Array,
+                     angle: Array) -> Array:
+    ga = _local(fixed_surface, project(fixed_surface, xa, "fixed_surface"), oa, "fixed_surface")
+    gb = _local(moving_surface, project(moving_surface, xb, "moving_surface"), ob, "moving_surface")
+    return ga.frame @ rot_z(angle) @ gb.frame.T
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6))
+def _roll_along_ambient(fixed_surface: Surface, fixed_path: Callable, moving_surface: Surface,
+                        spin_fn: Callable | None, oa: int, ob: int, steps: tuple[int, int], xb0: Array,
+                        r0: Array, duration: Array, spin_value: Array) -> Motion:
+    spin = time_function(spin_fn if spin_fn is not None else spin_value, "spin", ())
+    size = coordinate_size(fixed_surface)
+
+    def on_a(t: Array) -> Array:
+        x = _checks.check_output_shape(fixed_path(t), (size,), "fixed_path(t)").astype(t.dtype)
+        return project(fixed_surface, x, "fixed_surface")
+
+    def evaluate(t: Array, y: tuple[Array, Array]) -> _Out:
+        xa, dxa = jax.jvp(on_a, (t,), (jnp.ones_like(t),))
+        ga = _local(fixed_surface, xa, oa, "fixed_surface")
+        gb = _local(moving_surface, y[0], ob, "moving_surface")
+        return along_rates(ga, gb, y[1], ga.jac @ dxa, spin(t))
+
+    def put_back(t: Array, y: tuple[Array, Array]) -> tuple[Array, Array]:
+        xb = project(moving_surface, y[0], "moving_surface")
+        na = unit_normal(fixed_surface, on_a(t), oa, "fixed_surface")
+        nb = unit_normal(moving_surface, xb, ob, "moving_surface")
+        return xb, _align(y[1], nb, na)
+
+    y0 = put_back(jnp.zeros((), duration.dtype), (xb0, r0))
+    times, (xb, rotation), out, ok = integrate(evaluate, lambda o: o.rates, y0, duration, steps[0], steps[1],
+                                               project=put_back, stage_ok=lambda a, b: stage_ok((a.ga, a.gb),
+                                                                                                (b.ga, b.gb)))
+    xa = jax.vmap(on_a)(times)
+    return _motion(times, rotation, out, ok, xa, xb)
+
+
+def _motion(times: Array, rotation: Array, out: _Out, ok: Array, xa: Array, xb: Array) -> Motion:
+    ga, gb = out.ga, out.gb
+    speed = norm(out.velocity)
+    moving = speed > 0
+    direction = jnp.where(moving[:, None], out.velocity / jnp.where(moving, speed, 1.0)[:, None], 0.0)
+    translation = ga.point - jnp.einsum("nij,nj->ni", rotation, gb.point)
+    return Motion(times, rotation, translation, out.omega, ga.point, gb.point, ga.frame[:, :, 2], out.velocity,
+                  speed, direction, out.slip, out.rcond, regular_samples(ga, gb, ok), xa, xb)

@@ -37,6 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
+from ._so3 import rot_z
 from ._surface import LocalGeometry, Surface, check_surface, coordinate_size, is_implicit, local_geometry, sym_eig2
 from ._vector import dot
 
@@ -92,10 +93,7 @@ def _rot2(angle: Array) -> Array:
 
 
 def _pose(ga: _Local, gb: _Local, angle: Array) -> tuple[Array, Array]:
-    c, s = jnp.cos(angle), jnp.sin(angle)
-    z, o = jnp.zeros_like(c), jnp.ones_like(c)
-    rz = jnp.stack([jnp.stack([c, -s, z]), jnp.stack([s, c, z]), jnp.stack([z, z, o])])
-    rotation = ga.frame @ rz @ gb.frame.T
+    rotation = ga.frame @ rot_z(angle) @ gb.frame.T
     return rotation, ga.point - rotation @ gb.point
 
 

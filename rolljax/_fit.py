@@ -198,12 +198,8 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
     chunk = _checks.static_int(chunk, "chunk")
     v_dtype = jnp.result_type(out.dtype, float)  # the dtypes of the recorded loss and gradient norm
     g_dtype = jax.eval_shape(_tree_norm, shapes).dtype
-    report = None if callback is None else _reporter(callback, chunk)
-    if optimizer is None:
-        run = lbfgs_fit(loss, tol, steps, v_dtype, g_dtype, report)
-    else:
-        run = _optax_fit(loss, optimizer, tol, steps, v_dtype, g_dtype, report)
-    outcome = jax.jit(run)(params)
+    outcome = _checks.call_cached(_run, tuple(range(8)), loss, optimizer, float(tol), steps, jnp.dtype(v_dtype),
+                                  jnp.dtype(g_dtype), callback, chunk, params)
     if not _checks.is_concrete(outcome):  # under jit or vmap (of params, or of what loss closes over)
         return FitResult(outcome.params, outcome.losses, outcome.steps, outcome.status == CONVERGED,
                          outcome.grad_norm, outcome.status)
@@ -219,6 +215,18 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
             f"(loss = {float(losses[taken])!r}, gradient norm = {gnorm!r}); {where} were finite."
         )
     return FitResult(outcome.params, jnp.asarray(losses[: taken + 1]), taken, status == CONVERGED, gnorm, status)
+
+
+# Compiled once per (loss, optimizer, options): a repeated eager fit from new starting values reuses it.
+# As with jax.jit, the loss is assumed pure (one that reads a global you later change keeps the
+# compiled value).
+@functools.partial(jax.jit, static_argnums=tuple(range(8)))
+def _run(loss: Callable, optimizer: optax.GradientTransformation | None, tol: float, steps: int, v_dtype: Any,
+         g_dtype: Any, callback: Callable | None, chunk: int, params: PyTree) -> Outcome:
+    report = None if callback is None else _reporter(callback, chunk)
+    if optimizer is None:
+        return lbfgs_fit(loss, tol, steps, v_dtype, g_dtype, report)(params)
+    return _optax_fit(loss, optimizer, tol, steps, v_dtype, g_dtype, report)(params)
 
 
 def _reporter(callback: Callable[[int, float, PyTree], None], chunk: int) -> Callable:

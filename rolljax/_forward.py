@@ -50,7 +50,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
-from ._ambient import Motion, roll_ambient
+from ._ambient import Motion, roll_along_ambient, roll_ambient
 from ._contact_geometry import (
     AmbientContact,
     ContactPoint,
@@ -400,9 +400,8 @@ def _along_problem(fixed_surface: Surface, fixed_path: Callable[[Array], Array],
     for surface, name in ((fixed_surface, "fixed_surface"), (moving_surface, "moving_surface")):
         if is_implicit(surface):
             raise TypeError(
-                f"`{name}` is a rolljax.ImplicitSurface, but roll_along, partner_rates and partner_curve integrate "
-                "on charts (the path on A is given in A's parameters, B's partner path in B's): give both bodies "
-                "as charts, or drive the motion by omega with rolljax.roll_forward and a rolljax.AmbientContact."
+                f"`{name}` is a rolljax.ImplicitSurface, but partner_rates and partner_curve work on the chart form "
+                "of roll_along (B's partner path in B's parameters): give both bodies as charts."
             )
     _checks.check_callable(fixed_path, "fixed_path")
     spin_fn = time_function(spin, "spin", ())
@@ -437,14 +436,23 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
     :func:`roll_forward`, with ``uv_fixed`` taken from the path instead of
     integrated.
 
+    With a :class:`~rolljax.ImplicitSurface` for either body, or a rotation for ``angle0``, the
+    chart-free form runs instead (state: B's contact point and rotation; see
+    :func:`rolljax.roll_forward`) and returns a :class:`~rolljax.Motion`.
+
     Args:
-        fixed_surface: A, ``surface(uv) -> (3,)``, normal out of A (``fixed_orientation``).
+        fixed_surface: A, ``surface(uv) -> (3,)`` or an :class:`~rolljax.ImplicitSurface`, normal out of A
+            (``fixed_orientation``).
         fixed_path: ``path(t) -> (2,)``, the contact's parameters on A at time ``t``
-            (see :mod:`rolljax.paths`); the motion starts at ``fixed_path(0)``.
-            Its speed is the rolling speed; reparameterize it to change the speed.
-        moving_surface: B, ``surface(uv) -> (3,)``, normal into B (``moving_orientation``).
-        uv_moving0: ``(2,)``, B's contact parameters at time 0.
-        angle0: ``()``, the relative angle at time 0 (see :class:`ContactPoint`).
+            (see :mod:`rolljax.paths`); on an implicit A, ``path(t) -> (3,)``, points put back on
+            ``f = 0``.  The motion starts at ``fixed_path(0)``.  Its speed is the rolling speed;
+            reparameterize it to change the speed.
+        moving_surface: B, ``surface(uv) -> (3,)`` or an :class:`~rolljax.ImplicitSurface`, normal into B
+            (``moving_orientation``).
+        uv_moving0: ``(2,)``, B's contact parameters at time 0 (on an implicit B, the point ``(3,)``).
+        angle0: ``()``, the relative angle at time 0 (see :class:`ContactPoint`; on a level set it is
+            measured from the tangent frame of :func:`rolljax.surface_curvatures`' kernel, built from
+            the normal), or B's rotation ``(3, 3)`` at time 0 (chart-free form).
         duration: total time (may be traced; differentiable).
         steps: number of output intervals (static int >= 1).
         spin: :math:`\omega_z`, the spin rate about the common normal: a number or
@@ -470,6 +478,10 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
         >>> [round(float(x), 5) + 0.0 for x in traj.omega[-1]]  # pure rolling along +x: omega = +y / r
         [0.0, 1.0, 0.0]
     """
+    if is_implicit(fixed_surface) or is_implicit(moving_surface) or jnp.shape(angle0) == (3, 3):
+        return roll_along_ambient(fixed_surface, fixed_path, moving_surface, uv_moving0, angle0, duration, steps,
+                                  spin=spin, fixed_orientation=fixed_orientation,
+                                  moving_orientation=moving_orientation, substeps=substeps)
     oa, ob, path, evaluate = _along_problem(fixed_surface, fixed_path, moving_surface, spin, fixed_orientation,
                                             moving_orientation)
     check_steps(steps, substeps)

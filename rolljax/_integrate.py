@@ -2,7 +2,7 @@ r"""The one fixed-step integrator behind every drive: classical RK4 in ``lax.sca
 
 A drive supplies ``evaluate(t, y)``, a pytree of everything wanted at a point (its rates,
 its geometry), ``rhs(out)``, the state's derivative read from that pytree (same structure
-as ``y``), and optionally ``project(y)``, applied after every step to put the state back on
+as ``y``), and optionally ``project(t, y)``, applied after every step to put the state back on
 its constraint set (contact points onto their surfaces, the rotation onto SO(3)).  The state
 ``y`` is any pytree of arrays.
 
@@ -29,7 +29,7 @@ _tree = jax.tree_util
 
 
 def integrate(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callable[[PyTree], PyTree], y0: PyTree,
-              duration: Array, steps: int, substeps: int, project: Callable[[PyTree], PyTree] | None = None,
+              duration: Array, steps: int, substeps: int, project: Callable[[Array, PyTree], PyTree] | None = None,
               stage_ok: Callable[[PyTree, PyTree], Array] | None = None) -> tuple[Array, PyTree, PyTree, Array]:
     """Integrate ``dy/dt = rhs(evaluate(t, y))`` from ``y0`` over ``[0, duration]``.
 
@@ -68,7 +68,7 @@ def integrate(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callable[[PyTree
 
         _, acc, first, ok = jax.lax.fori_loop(0, 4, stage, (zeros, zeros, blank, ok))
         y_next = axpy(h, acc, y)
-        return (y_next if project is None else project(y_next)), first, ok
+        return (y_next if project is None else project(t + h, y_next)), first, ok
 
     def step(y: PyTree, i: Array) -> tuple[PyTree, tuple[PyTree, PyTree, Array]]:
         t = i * (h * substeps)

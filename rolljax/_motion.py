@@ -30,6 +30,7 @@ from ._arclength import speed
 from ._contact import Contact, _check_contact, kinematics_unchecked
 from ._drive import continuity
 from ._integrate import integrate
+from ._so3 import hat
 from ._vector import cross, norm
 
 Array = jax.Array
@@ -252,7 +253,7 @@ def _rolling_errors(contact: Contact, omega: Callable | None, sigma: Callable | 
         g = sigma_fn(t)
         w = omega(s, g)
         pa = kinematics_unchecked(contact, s, g).frame_fixed.point
-        return state_rates(contact, sigma_fn, t, s), cross(w, rotation.T).T, cross(w, translation - pa)
+        return state_rates(contact, sigma_fn, t, s), hat(w) @ rotation, cross(w, translation - pa)
 
     y0 = (state0, kin0.rotation, kin0.translation)
     times, ys, _, _ = integrate(rates, lambda k: k, y0, duration, steps, substeps)

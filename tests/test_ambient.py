@@ -19,10 +19,10 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 import rolljax
-from rolljax import surfaces
-from rolljax._ambient import ambient_rates
+from rolljax import paths, surfaces
+from rolljax._ambient import along_rates, ambient_rates
 from rolljax._contact_geometry import _frame_rotation, _pose, _relative, _relative_q, _rot2
-from rolljax._forward import _forward_rates
+from rolljax._forward import _along_rates, _forward_rates
 from rolljax._surface import local_geometry
 
 EXACT = 1e-12
@@ -113,7 +113,14 @@ def test_relative_curvature_and_rates_agree(fixed, moving, oa, ob):
                                               moving_orientation=ob)
         public_i = rolljax.relative_curvature(la, lb, rolljax.AmbientContact(ca(uva), cb(uvb), rotation),
                                               fixed_orientation=oa, moving_orientation=ob)
+        # roll_along's rates: a contact velocity on A (from a path's rate) and a spin
+        d_uv = slip[:2]
+        spin = omega[2]
+        along_c = _along_rates(ga, gb, psi, d_uv, spin)
+        along_i = along_rates(ia, ib, rotation, ga.jac @ d_uv, spin)
         return dict(
+            along_omega=(along_i.omega, along_c.omega),
+            along_moving_velocity=(along_i.rates[0], gb.jac @ along_c.d_uv_moving),
             velocity=(amb.velocity, chart.velocity),
             moving_velocity=(amb.rates[1], gb.jac @ chart.d_uv_moving),
             normal=(ia.frame[:, 2], ga.frame[:, 2]),
@@ -127,7 +134,7 @@ def test_relative_curvature_and_rates_agree(fixed, moving, oa, ob):
 
     out = compare(uva, uvb, psi, omega, slip)
     for key, (a, c) in out.items():
-        assert_rel(a, c, RATES if key in ("velocity", "moving_velocity", "slip") else EXACT, err_msg=key)
+        assert_rel(a, c, RATES if "velocity" in key or key in ("slip", "along_omega") else EXACT, err_msg=key)
 
 
 # ----------------------------------------------------------------------------- long rolls without charts
@@ -231,6 +238,22 @@ def _ball_start(r=R_BALL):
     rotation0 = jnp.asarray(expm(_hat([0.3, -0.2, 0.5])))
     return rolljax.AmbientContact(jnp.array([0.4, -0.3, 0.0]), -r * rotation0.T @ jnp.array([0.0, 0.0, 1.0]),
                                   rotation0)
+
+
+def test_roll_along_on_a_level_set_ball_matches_the_chart_ball():
+    """Pure rolling around a circle on the plane (Johnson's ball): chart form and chart-free form, same motion."""
+    path = paths.circle([0.0, 0.0], 2.0, rate=0.5)
+    uv0 = jnp.array([np.pi / 2, 0.0])
+    chart = rolljax.roll_along(CHART_GROUND, path, CHART_BALL, uv0, np.pi / 2, duration=4.0, steps=40, substeps=16)
+    rotation0, _ = rolljax.contact_pose(CHART_GROUND, CHART_BALL, rolljax.ContactPoint(path(0.0), uv0, np.pi / 2))
+    level = rolljax.roll_along(CHART_GROUND, path, BALL, CHART_BALL(uv0), rotation0, duration=4.0, steps=40,
+                               substeps=16)
+    assert isinstance(level, rolljax.Motion) and bool(level.regular.all())
+    for field in ("rotation", "translation", "omega", "point_fixed", "point_moving", "normal"):
+        assert_rel(getattr(level, field), getattr(chart, field), 1e-9, err_msg=field)
+    assert float(jnp.max(jnp.abs(jax.vmap(BALL.f)(level.point_moving)))) <= 1e-12
+    # no spin: omega is tangent to the plane
+    assert float(jnp.max(jnp.abs(level.omega[:, 2]))) <= 1e-12
 
 
 def test_sliding_and_spinning_in_place():
