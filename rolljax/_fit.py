@@ -107,17 +107,13 @@ def default_optimizer() -> optax.GradientTransformationExtraArgs:
 
     ``fit(loss, params)`` without an optimizer runs this algorithm in its own loop
     (``rolljax/_lbfgs.py``): the same iterates to rounding, but the loss is traced and
-    compiled once instead of twice (the torus design fit: 15 s against 25 s to compile),
-    and two safeguards (negative-curvature pairs are skipped; a failed search restarts
-    from steepest descent) where optax's pair goes on and can stall (on the Rosenbrock
-    function from (-1.2, 1), at a loss of 3.75).  Passing this optimizer runs optax's
-    implementation.
+    compiled once instead of twice (benchmarks/README.md), and two safeguards
+    (negative-curvature pairs are skipped; a failed search restarts from steepest descent)
+    where optax's pair goes on and can stall (on the Rosenbrock function from (-1.2, 1), at a
+    loss of 3.75).  Passing this optimizer runs optax's implementation.
 
     Why not optax's default zoom line search: it traces the loss's value and gradient
     at more call sites, and compiling them dominates when the loss integrates a motion.
-    Measured on 2 busy cores: the issue-6 recovery fit took 7.8 s with zoom and 5.4 s
-    with backtracking (13 and 14 steps, both to 1e-12), and the torus design example
-    33 s against 11 s.
     """
     return optax.lbfgs(
         memory_size=MEMORY,

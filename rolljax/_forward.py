@@ -451,8 +451,8 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
             (``moving_orientation``).
         uv_moving0: ``(2,)``, B's contact parameters at time 0 (on an implicit B, the point ``(3,)``).
         angle0: ``()``, the relative angle at time 0 (see :class:`ContactPoint`; on a level set it is
-            measured from the tangent frame of :func:`rolljax.surface_curvatures`' kernel, built from
-            the normal), or B's rotation ``(3, 3)`` at time 0 (chart-free form).
+            taken from rolljax's tangent frame there, built from the normal alone), or B's rotation
+            ``(3, 3)`` at time 0 (chart-free form).
         duration: total time (may be traced; differentiable).
         steps: number of output intervals (static int >= 1).
         spin: :math:`\omega_z`, the spin rate about the common normal: a number or
@@ -500,7 +500,7 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
 
 
 # Jitted once per (surfaces, path, spin function, orientations, steps): repeated eager calls with
-# new starts, durations or numeric spins reuse the compilation (each call used to compile anew).
+# new starts, durations or numeric spins reuse the compilation.
 @functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7))
 def _roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
                 spin_fn: Callable | None, oa: int, ob: int, steps: int, substeps: int, y0: Array, duration: Array,

@@ -120,7 +120,7 @@ def frame_and_invariants(curve: Curve, t: Array) -> tuple[Frame, Invariants]:
 
 # Public entry points call the kernel through jit (the curve is static, hashed by the
 # identity of its callables): an eager call then costs one dispatch instead of ~100
-# op-by-op dispatches (0.35 ms against 86 ms measured for `angular_velocity`).  Under
+# op-by-op dispatches.  Under
 # an outer transformation the inner jit is simply inlined.
 _frame_and_invariants_jit = jax.jit(frame_and_invariants, static_argnums=0)
 

@@ -3,9 +3,8 @@ r"""``fit``'s default optimizer: L-BFGS with a backtracking line search, one cal
 Why not drive optax's ``lbfgs`` (with ``scale_by_backtracking_linesearch(store_grad=True)``)
 through ``optax.value_and_grad_from_state``, as ``fit`` does for a user's optimizer: that step
 evaluates the loss at two places of the traced program, at the start (a ``cond`` branch) and
-inside the line search, so XLA compiles the loss and its gradient twice.  Measured on the torus
-design example (a loss that integrates a rolling motion): the fit compiled in 22.8 s, the loss's
-``value_and_grad`` alone in 10.5 s.  Here one ``lax.while_loop`` makes one evaluation of
+inside the line search, so XLA compiles the loss and its gradient twice, which dominates when the
+loss integrates a rolling motion.  Here one ``lax.while_loop`` makes one evaluation of
 ``jax.value_and_grad(loss)`` per iteration, at the start point and then at the trial points of
 each line search, and the loss is compiled once.
 

@@ -178,8 +178,8 @@ def _rates(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_
     return jax.vmap(one)(times, ys)
 
 
-# One jit for all samples: eagerly, the vmapped jvp dispatches op by op (5-6 s measured for the
-# tests' ball on a plane, against 1-2 s to compile).  The callables are static and a numeric spin
+# One jit for all samples: eagerly, the vmapped jvp would dispatch op by op, which takes longer than
+# compiling it.  The callables are static and a numeric spin
 # is traced, so calls with the same surfaces, path (and spin function) reuse the compilation;
 # under an outer jit it is inlined.
 _rates_jit = jax.jit(_rates, static_argnums=(0, 1, 2, 3, 4, 5))
