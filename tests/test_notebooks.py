@@ -1,13 +1,36 @@
-"""Every notebook executes without error, and the figures it writes are non-empty PNGs."""
+"""Every notebook is in sync with its jupytext source, executes without error, and writes non-empty figures."""
 
 import pathlib
 import re
 
+import jupytext
 import nbformat
 import pytest
 from nbclient import NotebookClient
 
-NOTEBOOKS = sorted((pathlib.Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
+HERE = pathlib.Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOKS = sorted(HERE.glob("*.ipynb"))
+SOURCES = sorted(HERE.glob("[0-9][0-9]_*.py"))
+
+
+def _cells(nb):
+    return [(c.cell_type, c.source) for c in nb.cells]
+
+
+def test_every_source_has_its_notebook():
+    assert SOURCES, "the notebooks' sources notebooks/NN_name.py are missing"
+    assert [p.stem for p in SOURCES] == [p.stem for p in NOTEBOOKS]
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=[p.stem for p in SOURCES])
+def test_notebook_matches_its_source(source):
+    """The committed .ipynb has the code and markdown cells of its .py (rebuild: python notebooks/build.py)."""
+    expected = _cells(jupytext.read(source))
+    committed = _cells(nbformat.read(source.with_suffix(".ipynb"), as_version=4))
+    assert {kind for kind, _ in expected} == {"markdown", "code"}, f"{source.name}: no `# %%` / `# %% [markdown]` cells"
+    for i, (want, got) in enumerate(zip(expected, committed)):
+        assert got == want, f"{source.name}: cell {i} of the .ipynb differs from its source; run notebooks/build.py"
+    assert len(committed) == len(expected), f"{source.name}: {len(committed)} cells, its source has {len(expected)}"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
@@ -16,7 +39,8 @@ def test_notebook_runs(path, tmp_path):
     (tmp_path / "figures").mkdir()
     NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
     sources = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
-    written = re.findall(r"savefig\(\"(figures/[^\"]+)\"", sources) + re.findall(r"\"(figures/[^\"]+\.(?:gif|mp4))\"", sources)
+    written = (re.findall(r"savefig\(\"(figures/[^\"]+)\"", sources)
+               + re.findall(r"\"(figures/[^\"]+\.(?:gif|mp4))\"", sources))
     assert written, "a notebook should save its figures"
     for name in written:
         f = tmp_path / name
