@@ -173,9 +173,9 @@ fig.savefig("figures/03_ellipsoid_roll.png", dpi=90)
 #
 # The chart `surfaces.sphere(r)` has poles at colatitude u = 0 and π, where S_u × S_v vanishes. The
 # same ball, as a chart, touches a plane at colatitude 0.5 and is rolled with ω = (1, 0, 0): its
-# contact reaches the pole at t = 0.5, sample 10 of 20. The check is made at the samples (the chart's
-# Jacobian of rank < 2 at a sample, or its normal reversed between two), and here the contact is at
-# the pole at a sample. An eager call raises, naming the surface, the sample and the way out:
+# contact reaches the pole at t = 0.5. The check runs at every RK4 stage (the chart's Jacobian of rank
+# < 2, or its normal reversed within a step), so it catches the pole whether or not a sample falls on
+# it. An eager call raises, naming the surface, the sample and the way out:
 
 # %%
 plane, chart_ball = surfaces.plane(), surfaces.sphere(r)

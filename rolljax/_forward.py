@@ -115,8 +115,9 @@ class ForwardTrajectory(NamedTuple):
             A's coordinates); zero for rolling without slip.
         regular: ``(n,)`` bool, False from the first sample at which a chart became singular:
             its Jacobian ``[S_u, S_v]`` lost rank (``sigma_min / sigma_max <= sqrt(eps)``, a
-            contact at a pole) or the normal reversed between two samples (a motion that stepped
-            over a pole); eager calls raise there instead.
+            contact at a pole) or its normal reversed, between two samples or at an RK4 stage of
+            the steps in between (a motion that stepped over a pole, or stalled short of it); eager
+            calls raise there instead.
     """
 
     time: Array
