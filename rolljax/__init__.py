@@ -61,6 +61,22 @@ from ._taylor import MotionDerivatives as MotionDerivatives
 from ._taylor import motion_derivatives as motion_derivatives
 from ._taylor import point_derivatives as point_derivatives
 
+from ._precision import Float32Warning as Float32Warning
+from ._precision import checks_precision as _checks_precision
+
+
+def _warn_on_float32() -> None:
+    """Every public function warns once per process when JAX runs in float32 (rolljax/_precision.py)."""
+    import inspect
+
+    namespace = globals()
+    for name, obj in list(namespace.items()):
+        if not name.startswith("_") and inspect.isfunction(obj) and obj.__module__.startswith("rolljax."):
+            namespace[name] = _checks_precision(obj)
+
+
+_warn_on_float32()
+
 try:
     __version__ = _version("rolljax")
 except _PackageNotFoundError:  # running from a source tree that is not installed

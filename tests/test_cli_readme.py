@@ -1,6 +1,8 @@
 """The console command (``rolljax paper``, the main job; ``rolljax design``'s progress bar) and the README's code."""
 
+import ast
 import io
+import os
 import pathlib
 import re
 import subprocess
@@ -126,19 +128,37 @@ def _python_blocks(text):
     return re.findall(r"```python\n(.*?)```", text, flags=re.S)
 
 
-def test_readme_python_blocks_run():
+# What each block must have computed, printed by an epilogue appended to the block (the blocks also
+# assert their own checks: no slip, recovered parameters).
+_EPILOGUES = [
+    "print(repr((float(errors.slip.max()), str(errors.slip.dtype))))",
+    "print(repr((tuple(w_grid.shape), str(w_grid.dtype))))",
+    "print(repr((tuple(d.omega.shape), tuple(x.shape), str(d.omega.dtype))))",
+    "print(repr((bool(result.converged), str(result.params.dtype))))",
+]
+
+
+def test_readme_python_blocks_run_in_a_fresh_interpreter(tmp_path):
+    """Each README block as a reader pastes it: a fresh `python`, none of the suite's configuration
+    (no conftest, no x64, no XLA flags), run side by side on the two cores."""
     blocks = _python_blocks((ROOT / "README.md").read_text())
-    assert len(blocks) >= 4
-    spaces = []
-    for block in blocks:
-        namespace = {}
-        exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
-        spaces.append(namespace)
-    # the blocks assert their own checks (no slip, recovered parameters); make sure they ran to the end
-    assert float(spaces[0]["errors"].slip.max()) < 1e-9
-    assert np.asarray(spaces[1]["w_grid"]).shape == (3, 1000, 3)
-    assert spaces[2]["d"].omega.shape == (7, 3) and spaces[2]["x"].shape == (4, 3)
-    assert spaces[3]["result"].converged
+    assert len(blocks) == len(_EPILOGUES)
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("XLA_", "JAX_"))}
+    env["MPLBACKEND"] = "Agg"
+    procs = [subprocess.Popen([sys.executable, "-c", block + "\n" + epilogue], cwd=tmp_path, env=env, text=True,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+             for block, epilogue in zip(blocks, _EPILOGUES)]
+    results = []
+    for i, proc in enumerate(procs):
+        out, err = proc.communicate(timeout=600)
+        assert proc.returncode == 0, f"README block {i} failed:\n{err[-3000:]}"
+        assert "Float32Warning" not in err, f"README block {i} ran in float32:\n{err[-2000:]}"
+        results.append(ast.literal_eval(out.strip().splitlines()[-1]))
+    slip, dtype = results[0]
+    assert slip < 1e-9 and dtype == "float64"
+    assert results[1] == ((3, 1000, 3), "float64")
+    assert results[2] == ((7, 3), (4, 3), "float64")
+    assert results[3] == (True, "float64")
 
 
 def test_readme_commands():
