@@ -320,7 +320,7 @@ def roll_along_ambient(fixed_surface: Surface, fixed_path: Callable[[Array], Arr
     _checks.check_callable(fixed_path, "fixed_path")
     check_steps(steps, substeps)
     xb0 = _checks.check_array_shape(point_moving0, "uv_moving0", (coordinate_size(moving_surface),))
-    if jnp.shape(rotation0) == ():  # an angle from the kernel's tangent frames
+    if np.shape(rotation0) == ():  # an angle from the kernel's tangent frames
         angle = _checks.as_float_scalar(rotation0, "angle0")
         xa0 = jnp.asarray(fixed_path(jnp.zeros((), angle.dtype)), angle.dtype)
         rotation0 = _checks.call_cached(_pose_from_angle, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob,

@@ -43,14 +43,44 @@ def is_concrete(*values: Any) -> bool:
     return not any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(values))
 
 
+def describe(value: Any) -> str:
+    """``value`` for an error message: its type and a short repr, such as ``str ('fast')``."""
+    return "None" if value is None else f"{type(value).__name__} ({value!r:.60})"
+
+
 def check_callable(fn: Any, name: str) -> None:
     if not callable(fn):
-        raise TypeError(f"`{name}` must be callable, got {type(fn).__name__} ({fn!r:.60}).")
+        raise TypeError(f"`{name}` must be callable, got {describe(fn)}.")
+
+
+def _holds_non_numbers(value: Any) -> bool:
+    """A string, bytes, None or a mapping, or a (nested) list or tuple with one in it."""
+    if isinstance(value, (str, bytes, dict)) or value is None:
+        return True
+    return isinstance(value, (list, tuple)) and any(_holds_non_numbers(v) for v in value)
+
+
+def as_real_array(value: Any, name: str, expected: str = "a real array", kinds: str = "iuf") -> jax.Array:
+    """``value`` as an array whose dtype kind is in ``kinds`` (ints and floats by default).
+
+    Anything else (a string, None, a dict, a list of strings, a bool or complex array) raises a
+    ``TypeError`` that names ``name`` and says what was ``expected``.  Works on tracers.
+    """
+    try:
+        if _holds_non_numbers(value):  # refused before jnp.asarray, which warns on some of them
+            raise TypeError
+        arr = jnp.asarray(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"`{name}` must be {expected}, got {describe(value)}.") from None
+    if arr.dtype.kind not in kinds:
+        got = describe(value) if is_concrete(value) and arr.size <= 8 else "an array"
+        raise TypeError(f"`{name}` must be {expected}, got {got} of dtype {arr.dtype}.")
+    return arr
 
 
 def as_float_scalar(value: Any, name: str) -> jax.Array:
-    """``value`` as a floating scalar array; raises if it is not a scalar."""
-    arr = jnp.asarray(value)
+    """``value`` as a floating scalar array; raises if it is not a real scalar."""
+    arr = as_real_array(value, name, "a real number")
     if arr.shape != ():
         raise ValueError(
             f"`{name}` must be a scalar, got an array of shape {arr.shape}; "
@@ -61,9 +91,14 @@ def as_float_scalar(value: Any, name: str) -> jax.Array:
     return arr
 
 
+def check_real_scalar(value: Any, name: str) -> None:
+    """Raise unless ``value`` is a real scalar (a number or a 0-d int or float array, traced or not)."""
+    as_float_scalar(value, name)
+
+
 def as_state(state: Any, name: str = "state") -> jax.Array:
     """A contact state ``[t_fixed, t_moving]`` of shape ``(2,)``."""
-    arr = jnp.asarray(state)
+    arr = as_real_array(state, name, "an array of shape (2,) (the curve parameters [t_fixed, t_moving])")
     if arr.shape != (2,):
         raise ValueError(
             f"`{name}` must have shape (2,) (the curve parameters [t_fixed, t_moving]), "
@@ -76,7 +111,10 @@ def as_state(state: Any, name: str = "state") -> jax.Array:
 
 def check_output_shape(value: Any, shape: tuple[int, ...], name: str) -> jax.Array:
     """Check the output of a user callable has ``shape``; ``name`` says which one."""
-    arr = jnp.asarray(value)
+    try:
+        arr = jnp.asarray(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"`{name}` must return a floating-point array of shape {shape}, got {describe(value)}.") from None
     if arr.shape != shape:
         raise ValueError(f"`{name}` must return an array of shape {shape}, got shape {arr.shape}.")
     if not jnp.issubdtype(arr.dtype, jnp.floating):
@@ -86,10 +124,10 @@ def check_output_shape(value: Any, shape: tuple[int, ...], name: str) -> jax.Arr
 
 def check_array_shape(value: Any, name: str, shape: tuple[int | None, ...]) -> jax.Array:
     """Check an array argument's shape; ``None`` in ``shape`` matches any length."""
-    arr = jnp.asarray(value)
+    want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+    arr = as_real_array(value, name, f"a real array of shape {want}")
     ok = arr.ndim == len(shape) and all(s is None or s == a for s, a in zip(shape, arr.shape))
     if not ok:
-        want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
         raise ValueError(f"`{name}` must have shape {want}, got shape {arr.shape}.")
     if not jnp.issubdtype(arr.dtype, jnp.floating):
         arr = arr.astype(jnp.result_type(float))
@@ -127,9 +165,10 @@ def split_time_function(value: Any, name: str, shape: tuple[int, ...], dtype: An
     """
     if callable(value):
         return value, jnp.zeros(shape, dtype)
+    expected = "a function of time or a real number" if shape == () else f"a function of time or an array of shape {shape}"
+    arr = as_real_array(value, name, expected)
     if shape == ():
-        return None, as_float_scalar(value, name).astype(dtype)
-    arr = jnp.asarray(value)
+        return None, as_float_scalar(arr, name).astype(dtype)
     if arr.shape != shape:
         raise ValueError(f"`{name}` must be a function of time or an array of shape {shape}, got shape {arr.shape}.")
     return None, arr.astype(dtype)
@@ -149,7 +188,7 @@ def static_int(value: Any, name: str, minimum: int = 1) -> int:
 def check_positive(value: Any, name: str) -> None:
     """Raise if a concrete ``value`` is not strictly positive (traced values pass)."""
     if is_concrete(value):
-        arr = np.asarray(value)
+        arr = np.asarray(as_real_array(value, name, "a positive number"))
         if arr.shape != ():
             raise ValueError(f"`{name}` must be a scalar, got shape {arr.shape}.")
         if not np.isfinite(arr) or not arr > 0:
@@ -167,7 +206,52 @@ def as_curve(curve: Any, name: str = "curve") -> Any:
     return curve
 
 
-def check_orientation(orientation: Any) -> int:
-    if orientation not in (1, -1):
-        raise ValueError(f"`orientation` must be +1 or -1, got {orientation!r}.")
+def check_orientation(orientation: Any, name: str = "orientation") -> int:
+    """``orientation`` as the Python int ``+1`` or ``-1`` (static); bools and anything else raise naming ``name``."""
+    ok = (not isinstance(orientation, (bool, np.bool_, str)) and is_concrete(orientation)
+          and np.ndim(orientation) == 0 and orientation in (1, -1))
+    if not ok:
+        raise ValueError(f"`{name}` must be +1 or -1, got {orientation!r}.")
     return int(orientation)
+
+
+def as_contact(contact: Any, name: str = "contact") -> Any:
+    from ._contact import Contact  # local import: _contact imports this module
+
+    if not isinstance(contact, Contact):
+        raise TypeError(f"`{name}` must be a rolljax.Contact, got {describe(contact)}.")
+    return contact
+
+
+def static_float(value: Any, name: str, minimum: float | None = None) -> float:
+    """``value`` as a finite Python float ``>= minimum`` (a static option, such as a tolerance).
+
+    Bools, strings, arrays that are not scalars and traced values raise naming ``name``.
+    """
+    expected = "a finite Python number" + ("" if minimum is None else f" >= {minimum}") + " (it is static)"
+    if isinstance(value, (bool, np.bool_)) or not is_concrete(value):
+        raise TypeError(f"`{name}` must be {expected}, got {describe(value)}.")
+    arr = np.asarray(as_real_array(value, name, expected))
+    if arr.shape != ():
+        raise ValueError(f"`{name}` must be {expected}, got an array of shape {arr.shape}.")
+    number = float(arr)
+    if not np.isfinite(number) or (minimum is not None and number < minimum):
+        raise ValueError(f"`{name}` must be {expected}, got {number!r}.")
+    return number
+
+
+def as_tuple(value: Any, name: str, expected: str) -> tuple:
+    """``tuple(value)``; a value that is not iterable raises naming ``name`` and what was ``expected``."""
+    try:
+        return tuple(value)
+    except TypeError:
+        raise TypeError(f"`{name}` must be {expected}, got {describe(value)}.") from None
+
+
+def check_optimizer(optimizer: Any, name: str = "optimizer") -> None:
+    """None, or an optax ``GradientTransformation``: an object with callable ``init`` and ``update``."""
+    if optimizer is not None and not all(callable(getattr(optimizer, a, None)) for a in ("init", "update")):
+        raise TypeError(
+            f"`{name}` must be an optax.GradientTransformation (with init and update, such as optax.adam(1e-2)) "
+            f"or None, got {describe(optimizer)}."
+        )

@@ -397,6 +397,8 @@ def contact_angle(fixed_surface: Surface, moving_surface: Surface, uv_fixed: Arr
         1.5708
     """
     rotation = _checks.check_array_shape(rotation, "rotation", (3, 3))
+    uv_fixed = _checks.check_array_shape(uv_fixed, "uv_fixed", (coordinate_size(fixed_surface),))
+    uv_moving = _checks.check_array_shape(uv_moving, "uv_moving", (coordinate_size(moving_surface),))
     contact = ContactPoint(uv_fixed, uv_moving, jnp.zeros((), rotation.dtype))
     _, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
     w = rotation @ gb.frame[:, 0]

@@ -308,6 +308,7 @@ def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: Cont
     oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
     if omega_coordinates not in OMEGA_COORDINATES:
         raise ValueError(f"`omega_coordinates` must be one of {OMEGA_COORDINATES}, got {omega_coordinates!r}.")
+    _checks.check_real_scalar(duration, "duration")
     if isinstance(contact0, AmbientContact) or is_implicit(fixed_surface) or is_implicit(moving_surface):
         return roll_ambient(fixed_surface, moving_surface, contact0, omega, duration, steps,
                             fixed_orientation=oa, moving_orientation=ob, omega_coordinates=omega_coordinates,
@@ -479,7 +480,8 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
         >>> [round(float(x), 5) + 0.0 for x in traj.omega[-1]]  # pure rolling along +x: omega = +y / r
         [0.0, 1.0, 0.0]
     """
-    if is_implicit(fixed_surface) or is_implicit(moving_surface) or jnp.shape(angle0) == (3, 3):
+    _checks.check_real_scalar(duration, "duration")
+    if is_implicit(fixed_surface) or is_implicit(moving_surface) or np.shape(angle0) == (3, 3):
         return roll_along_ambient(fixed_surface, fixed_path, moving_surface, uv_moving0, angle0, duration, steps,
                                   spin=spin, fixed_orientation=fixed_orientation,
                                   moving_orientation=moving_orientation, substeps=substeps)

@@ -146,6 +146,7 @@ def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array,
     state0 = _checks.as_state(state0, "state0")
     _checks.static_int(steps, "steps")
     _checks.static_int(substeps, "substeps")
+    _checks.check_real_scalar(duration, "duration")
     sigma, sigma_value = _checks.split_time_function(sigma, "sigma", (), state0.dtype)
     traj = _checks.call_cached(_roll, (0, 1, 5, 6), contact, sigma, state0, sigma_value, duration, int(steps),
                                int(substeps))
@@ -231,6 +232,7 @@ def rolling_errors(contact: Contact, state0: Array, sigma: Sigma, duration: floa
     state0 = _checks.as_state(state0, "state0")
     _checks.static_int(steps, "steps")
     _checks.static_int(substeps, "substeps")
+    _checks.check_real_scalar(duration, "duration")
     sigma, sigma_value = _checks.split_time_function(sigma, "sigma", (), state0.dtype)
     if omega is not None:
         _checks.check_callable(omega, "omega")
