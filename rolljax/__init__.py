@@ -43,6 +43,9 @@ from ._fit import fit as fit
 from ._forward import ForwardTrajectory as ForwardTrajectory
 from ._forward import roll_along as roll_along
 from ._forward import roll_forward as roll_forward
+from ._forward_derivatives import ForwardDerivatives as ForwardDerivatives
+from ._forward_derivatives import forward_derivatives as forward_derivatives
+from ._forward_derivatives import forward_point_derivatives as forward_point_derivatives
 from ._frame import Frame as Frame
 from ._frame import Invariants as Invariants
 from ._frame import SurfaceCurvatures as SurfaceCurvatures
