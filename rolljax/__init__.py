@@ -59,13 +59,12 @@ from ._motion import rolling_errors as rolling_errors
 from ._partner import hermite_path as hermite_path
 from ._partner import partner_curve as partner_curve
 from ._partner import partner_rates as partner_rates
+from ._precision import Float32Warning as Float32Warning
+from ._precision import checks_precision as _checks_precision
 from ._surface import ImplicitSurface as ImplicitSurface
 from ._taylor import MotionDerivatives as MotionDerivatives
 from ._taylor import motion_derivatives as motion_derivatives
 from ._taylor import point_derivatives as point_derivatives
-
-from ._precision import Float32Warning as Float32Warning
-from ._precision import checks_precision as _checks_precision
 
 
 def _warn_on_float32() -> None:

@@ -69,6 +69,10 @@ CASES = {
     "curve_on_surface": lambda a: rolljax.curve_on_surface(PLANE, LINE),
     "darboux_frame": lambda a: rolljax.darboux_frame(FIXED, a),
     "fit": lambda a: rolljax.fit(_quadratic, jnp.array([a, 0.0]), steps=5),
+    "forward_derivatives": lambda a: rolljax.forward_derivatives(PLANE, BALL, _contact_point(a),
+                                                                 jnp.array([0.0, 1.0 + a, 0.0]), 2),
+    "forward_point_derivatives": lambda a: rolljax.forward_point_derivatives(
+        PLANE, BALL, _contact_point(a), jnp.array([0.0, 1.0 + a, 0.0]), jnp.array([a, 0.0, 0.0]), 2),
     "hermite_path": lambda a: rolljax.hermite_path(jnp.linspace(0.0, 1.0, 3), BOWL * a, BOWL)(0.3),
     "induced_invariants": lambda a: rolljax.induced_invariants(DISK, _state(a)),
     "invariants": lambda a: rolljax.invariants(FIXED, a),
