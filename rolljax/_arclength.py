@@ -250,8 +250,9 @@ def paired_states(contact, state0: Array, s: Array, iterations: int = 8, panels:
     """
     from ._checks import as_state
 
+    _checks.as_contact(contact)
     state0 = as_state(state0, "state0")
-    s = jnp.asarray(s, state0.dtype)
+    s = _checks.as_real_array(s, "s", "a real number or an array of shape (n,)").astype(state0.dtype)
     if s.ndim > 1:
         raise ValueError(f"`s` must be a scalar or have shape (n,), got shape {s.shape}.")
     _checks.static_int(iterations, "iterations")

@@ -96,6 +96,13 @@ def check_real_scalar(value: Any, name: str) -> None:
     as_float_scalar(value, name)
 
 
+def check_same_shape(a: Any, a_name: str, b: Any, b_name: str) -> None:
+    """Raise unless ``a`` and ``b`` are real arrays of one shape; the message names both."""
+    sa, sb = as_real_array(a, a_name).shape, as_real_array(b, b_name).shape
+    if sa != sb:
+        raise ValueError(f"`{a_name}` and `{b_name}` must have the same shape, got shapes {sa} and {sb}.")
+
+
 def as_state(state: Any, name: str = "state") -> jax.Array:
     """A contact state ``[t_fixed, t_moving]`` of shape ``(2,)``."""
     arr = as_real_array(state, name, "an array of shape (2,) (the curve parameters [t_fixed, t_moving])")
@@ -114,7 +121,8 @@ def check_output_shape(value: Any, shape: tuple[int, ...], name: str) -> jax.Arr
     try:
         arr = jnp.asarray(value)
     except (TypeError, ValueError):
-        raise TypeError(f"`{name}` must return a floating-point array of shape {shape}, got {describe(value)}.") from None
+        raise TypeError(f"`{name}` must return a floating-point array of shape {shape}, "
+                        f"got {describe(value)}.") from None
     if arr.shape != shape:
         raise ValueError(f"`{name}` must return an array of shape {shape}, got shape {arr.shape}.")
     if not jnp.issubdtype(arr.dtype, jnp.floating):
@@ -165,7 +173,7 @@ def split_time_function(value: Any, name: str, shape: tuple[int, ...], dtype: An
     """
     if callable(value):
         return value, jnp.zeros(shape, dtype)
-    expected = "a function of time or a real number" if shape == () else f"a function of time or an array of shape {shape}"
+    expected = "a function of time or " + ("a real number" if shape == () else f"an array of shape {shape}")
     arr = as_real_array(value, name, expected)
     if shape == ():
         return None, as_float_scalar(arr, name).astype(dtype)
@@ -188,7 +196,8 @@ def static_int(value: Any, name: str, minimum: int = 1) -> int:
 def check_positive(value: Any, name: str) -> None:
     """Raise if a concrete ``value`` is not strictly positive (traced values pass)."""
     if is_concrete(value):
-        arr = np.asarray(as_real_array(value, name, "a positive number"))
+        as_real_array(value, name, "a positive number")  # the type check
+        arr = np.asarray(value)  # not of jnp.asarray's result: inside a jit trace that is a tracer
         if arr.shape != ():
             raise ValueError(f"`{name}` must be a scalar, got shape {arr.shape}.")
         if not np.isfinite(arr) or not arr > 0:
@@ -231,7 +240,8 @@ def static_float(value: Any, name: str, minimum: float | None = None) -> float:
     expected = "a finite Python number" + ("" if minimum is None else f" >= {minimum}") + " (it is static)"
     if isinstance(value, (bool, np.bool_)) or not is_concrete(value):
         raise TypeError(f"`{name}` must be {expected}, got {describe(value)}.")
-    arr = np.asarray(as_real_array(value, name, expected))
+    as_real_array(value, name, expected)  # the type check
+    arr = np.asarray(value)  # not of jnp.asarray's result: inside a jit trace that is a tracer
     if arr.shape != ():
         raise ValueError(f"`{name}` must be {expected}, got an array of shape {arr.shape}.")
     number = float(arr)

@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 
 from . import _checks
-from ._surface import ImplicitSurface, is_implicit, local_geometry
+from ._surface import ImplicitSurface, check_surface, is_implicit, local_geometry
 from ._vector import ccross, cdot, components, cunit, norm, stack, unit
 
 Array = jax.Array
@@ -99,9 +99,10 @@ def surface_normal(surface: Callable | ImplicitSurface, uv: Array, orientation: 
         >>> bool(jnp.allclose(n, sphere(uv), atol=1e-6)), bool(jnp.allclose(rolljax.surface_normal(sphere, uv, -1), -n))
         (True, True)
     """
+    check_surface(surface, "surface")
+    orientation = _checks.check_orientation(orientation)
     if is_implicit(surface):
         x = _checks.check_array_shape(uv, "uv", (3,))
-        orientation = _checks.check_orientation(orientation)
         return local_geometry(surface, x, orientation, "surface").frame[:, 2]
     uv = _checks.check_array_shape(uv, "uv", (2,))
 

@@ -179,6 +179,7 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
     if not leaves:
         raise ValueError("`params` must contain at least one array.")
     for leaf in leaves:
+        leaf = _checks.as_real_array(leaf, "params", "a pytree of floating-point arrays")
         if not jnp.issubdtype(jnp.asarray(leaf).dtype, jnp.floating):
             raise TypeError(f"`params` must be floating-point arrays, got dtype {jnp.asarray(leaf).dtype}.")
     if callback is not None:
@@ -192,6 +193,8 @@ def fit(loss: Callable[[PyTree], Array], params: PyTree, optimizer: optax.Gradie
         raise ValueError(f"`loss` must return a scalar, got {getattr(out, 'shape', type(out).__name__)}.")
     steps = _checks.static_int(steps, "steps")
     chunk = _checks.static_int(chunk, "chunk")
+    tol = _checks.static_float(tol, "tol", minimum=0.0)
+    _checks.check_optimizer(optimizer)
     v_dtype = jnp.result_type(out.dtype, float)  # the dtypes of the recorded loss and gradient norm
     g_dtype = jax.eval_shape(_tree_norm, shapes).dtype
     outcome = _checks.call_cached(_run, tuple(range(8)), loss, optimizer, float(tol), steps, jnp.dtype(v_dtype),

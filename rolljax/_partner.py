@@ -284,6 +284,7 @@ def partner_curve(fixed_surface: Surface, fixed_path: Callable[[Array], Array], 
             f"`trajectory` must be the rolljax.ForwardTrajectory returned by rolljax.roll_along, "
             f"got {type(trajectory).__name__}."
         )
+    _checks.check_callable(fixed_path, "fixed_path")
     concrete = _checks.is_concrete(trajectory)
     eps = 1e3 * _checks.machine_eps(trajectory.time.dtype)  # a few hundred roundings
     if concrete:

@@ -80,6 +80,7 @@ def disk_on_plane(radius: float | Array = 1.0, curvature: float | Array = 0.0) -
         [0.0, 1.0, 1.0]
     """
     _checks.check_positive(radius, "radius")
+    _checks.check_real_scalar(curvature, "curvature")
 
     def plane_point(s: Array) -> Array:
         small = jnp.abs(curvature) < 1e-8
@@ -135,6 +136,10 @@ def disk_on_plane_closed_form(radius: float, curvature: float, s: Array, sigma: 
         >>> [round(float(x), 4) + 0.0 for x in cf.omega - cf.omega_printed]  # the erratum in (20): 2 sigma k e3
         [0.0, 0.0, 1.5]
     """
+    _checks.check_positive(radius, "radius")
+    for value, name in ((curvature, "curvature"), (sigma, "sigma")):
+        _checks.check_real_scalar(value, name)
+    _checks.as_real_array(s, "s", "a real number or array")
     th = curvature * s
     e1 = jnp.stack([jnp.cos(th), jnp.sin(th), 0.0 * th])
     e2 = jnp.stack([-jnp.sin(th), jnp.cos(th), 0.0 * th])
@@ -174,6 +179,7 @@ def viviani_paraboloid(radius: float | Array = 1.0, v0: float | Array = 0.0) -> 
         [1.0, 0.0, -1.0, 0.0]
     """
     _checks.check_positive(radius, "radius")
+    _checks.check_real_scalar(v0, "v0")
 
     def viviani(theta: Array) -> Array:
         return radius * jnp.stack([jnp.cos(theta), jnp.sin(theta), 2.0 * jnp.sin(0.5 * theta)])
@@ -229,6 +235,10 @@ def viviani_paraboloid_closed_form(radius: float, v0: float, theta: Array, u: Ar
         >>> round(float(kin.invariants_fixed.speed), 4), round(float(cf.speed_fixed), 4)  # (26), corrected
         (1.9957, 1.9957)
     """
+    _checks.check_positive(radius, "radius")
+    _checks.check_real_scalar(v0, "v0")
+    for value, name in ((theta, "theta"), (u, "u")):
+        _checks.as_real_array(value, name, "a real number or array")
     R = radius
     c = jnp.cos(0.5 * theta)
     q = 1.0 + c**2
@@ -420,8 +430,13 @@ def paper_examples(disk_radius: float | Array = 1.0, curvature: float | Array = 
         >>> bool(jnp.allclose(ex.viviani.kinematics.omega_frame, ex.viviani.closed_form.omega_frame))  # (35)
         True
     """
-    for value, name in ((disk_stations, "disk_stations"), (viviani_stations, "viviani_stations")):
+    for value, name in ((steps, "steps"), (substeps, "substeps"), (disk_stations, "disk_stations"),
+                        (viviani_stations, "viviani_stations")):
         _checks.static_int(value, name)
+    for value, name in ((disk_radius, "disk_radius"), (cylinder_radius, "cylinder_radius")):
+        _checks.check_positive(value, name)
+    for value, name in ((curvature, "curvature"), (v0, "v0"), (duration, "duration")):
+        _checks.check_real_scalar(value, name)
     disk = disk_on_plane(disk_radius, curvature)
     s = jnp.linspace(0.0, duration, disk_stations)
     omega = jax.vmap(lambda si: kinematics_unchecked(disk, jnp.stack([si, si]), 1.0).omega_frame)(s)
@@ -601,6 +616,8 @@ def plate_ball(turn: float | Array = 0.5 * np.pi, radius: float | Array = 1.0, s
     steps = _checks.static_int(steps, "steps")
     degree = _checks.static_int(degree, "degree", minimum=3)
     check_steps = _checks.static_int(check_steps, "check_steps")
+    for value, name in ((turn, "turn"), (ball_colatitude, "ball_colatitude")):
+        _checks.check_real_scalar(value, name)
     if _checks.is_concrete(turn) and (np.shape(turn) != () or not np.isfinite(turn) or turn == 0):
         raise ValueError(f"`turn` must be a nonzero finite scalar (rad), got {turn!r}.")
     plane, ball = surfaces.plane(), surfaces.sphere(radius)

@@ -65,6 +65,7 @@ def kinematics_at(contact: Contact, states: Array, sigma: float | Array = 1.0) -
     """
     _check_contact(contact)
     states = _checks.check_array_shape(states, "states", (None, 2))
+    _checks.check_real_scalar(sigma, "sigma")
     return jax.vmap(lambda s: kinematics_unchecked(contact, s, sigma))(states)
 
 
@@ -175,6 +176,8 @@ def arc_length_mismatch(
         >>> round(float(mismatch(disk.fixed, disk.moving, (0.0, 3.0), (1.0, 2.0))), 4)  # lengths 3 and 1: (3 - 1)^2
         4.0
     """
+    for curve, name in ((fixed, "fixed"), (moving, "moving")):
+        _checks.as_curve(curve, name)
     a = _checks.check_array_shape(fixed_span, "fixed_span", (2,))
     b = _checks.check_array_shape(moving_span, "moving_span", (2,))
     return (arc_length(fixed, a[0], a[1]) - arc_length(moving, b[0], b[1])) ** 2
@@ -229,6 +232,7 @@ def position_error(point: Array, target: Array) -> Array:
         >>> float(losses.position_error(jnp.array([1.0, 2.0, 2.0]), jnp.zeros(3)))  # 1 + 4 + 4
         9.0
     """
+    _checks.check_same_shape(point, "point", target, "target")
     return jnp.sum((jnp.asarray(point) - jnp.asarray(target)) ** 2)
 
 
@@ -252,7 +256,7 @@ def smoothness(control_points: Array) -> Array:
         >>> float(losses.smoothness(jnp.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])))  # one kink: |(-1, 1)|^2
         2.0
     """
-    P = jnp.asarray(control_points)
+    P = _checks.as_real_array(control_points, "control_points", "a real array of shape (n, d)")
     if P.ndim != 2 or P.shape[0] < 3:
         raise ValueError(f"`control_points` must have shape (n, d) with n >= 3, got shape {P.shape}.")
     return jnp.sum((P[2:] - 2 * P[1:-1] + P[:-2]) ** 2)

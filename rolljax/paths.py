@@ -69,7 +69,7 @@ def with_breaks(path: Path, breaks: Sequence[float]) -> Path:
         1.86525
     """
     _checks.check_callable(path, "path")
-    items = tuple(breaks)
+    items = _checks.as_tuple(breaks, "breaks", "a sequence of Python numbers (static)")
     if not all(isinstance(b, numbers.Real) for b in items):
         raise TypeError(
             f"`breaks` must be Python numbers (static), got {[type(b).__name__ for b in items]}; "
@@ -132,6 +132,8 @@ def circle(center: Sequence[float] | Array, radius: float | Array, rate: float |
     """
     c = _checks.check_array_shape(center, "center", (2,))
     _checks.check_positive(radius, "radius")
+    for value, name in ((rate, "rate"), (phase, "phase")):
+        _checks.check_real_scalar(value, name)
 
     def path(t: Array) -> Array:
         angle = rate * t + phase
@@ -158,7 +160,7 @@ def bezier(control_points: Array) -> Path:
         >>> [float(x) for x in p(0.5)]  # (P0 + 2 P1 + P2) / 4
         [1.0, 1.0]
     """
-    cp = jnp.asarray(control_points)
+    cp = _checks.as_real_array(control_points, "control_points", "a real array of shape (n + 1, 2)")
     if cp.ndim != 2 or cp.shape[1] != 2 or cp.shape[0] < 2:
         raise ValueError(f"`control_points` must have shape (n + 1, 2) with n >= 1, got shape {cp.shape}.")
 
@@ -223,7 +225,7 @@ def bspline(control_points: Array, degree: int = 3) -> Path:
         >>> rolljax.paths.bspline(jnp.zeros((6, 2)), degree=2).breaks  # 6 points, degree 2: 4 spans
         (0.25, 0.5, 0.75)
     """
-    cp = jnp.asarray(control_points)
+    cp = _checks.as_real_array(control_points, "control_points", "a real array of shape (n, 2)")
     degree = _checks.static_int(degree, "degree")
     if cp.ndim != 2 or cp.shape[1] != 2 or cp.shape[0] < degree + 1:
         raise ValueError(

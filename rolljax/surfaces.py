@@ -255,6 +255,9 @@ def paraboloid(a: float | Array = 1.0, b: float | Array = 1.0) -> Surface:
         ([0.0, 0.0, 1.0], 3.0, 1.0)
     """
 
+    for value, name in ((a, "a"), (b, "b")):
+        _checks.check_real_scalar(value, name)
+
     def surface(uv: Array) -> Array:
         u, v = _uv(uv)
         return jnp.stack([u, v, 0.5 * (a * u**2 + b * v**2)])
@@ -347,7 +350,7 @@ def bezier_patch(control_points: Array) -> Surface:
         >>> [round(float(x), 4) + 0.0 for x in rolljax.surface_normal(s, jnp.array([0.0, 0.0]))]  # +x, +y net: +z
         [0.0, 0.0, 1.0]
     """
-    cp = jnp.asarray(control_points)
+    cp = _checks.as_real_array(control_points, "control_points", "a real array of shape (n + 1, m + 1, 3)")
     if cp.ndim != 3 or cp.shape[-1] != 3 or cp.shape[0] < 2 or cp.shape[1] < 2:
         raise ValueError(
             "`control_points` must have shape (n + 1, m + 1, 3) with n, m >= 1, " f"got shape {cp.shape}."
