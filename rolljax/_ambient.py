@@ -178,6 +178,27 @@ def _check_start(fixed_surface: Surface, moving_surface: Surface, c: AmbientCont
         )
 
 
+def ambient_start(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, oa: int,
+                  ob: int) -> AmbientContact:
+    """``contact0`` checked as the start of a chart-free drive (a two-chart :class:`~rolljax.ContactPoint`
+    is turned into an :class:`~rolljax.AmbientContact` by its pose); eagerly, also its values: the points
+    on their surfaces, the normals coincident, the relative curvature invertible."""
+    from ._contact_geometry import ContactPoint, contact_pose
+
+    if isinstance(contact0, ContactPoint):
+        rotation, _ = contact_pose(fixed_surface, moving_surface, contact0, fixed_orientation=oa,
+                                   moving_orientation=ob)
+        contact0 = AmbientContact(contact0.uv_fixed, contact0.uv_moving, rotation)
+    c0 = _as_ambient_contact(contact0, fixed_surface, moving_surface)
+    if _checks.is_concrete(c0):  # fail fast, before compiling anything long
+        ga0, gb0, rel0 = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
+        _ambient_geometry(fixed_surface, moving_surface, c0, oa, ob, "contact0")  # regular charts
+        _check_start(fixed_surface, moving_surface, c0, ga0, gb0)
+        if bool(_is_singular(rel0)):
+            raise ValueError(_singular_message(rel0, "at the initial contact"))
+    return c0
+
+
 def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, omega, duration,
                  steps: int, *, fixed_orientation: int = 1, moving_orientation: int = -1,
                  omega_coordinates: str = "fixed", substeps: int = 1, slip=None) -> Motion:
@@ -207,26 +228,16 @@ def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: Ambi
         >>> [round(float(x), 4) + 0.0 for x in m.translation[-1]]  # centre velocity r omega x e_z = (1, 0, 0)
         [1.0, 0.0, 0.5]
     """
-    from ._contact_geometry import ContactPoint, _check_surfaces, contact_pose
+    from ._contact_geometry import _check_surfaces
 
     oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
     if omega_coordinates not in OMEGA_COORDINATES:
         raise ValueError(f"`omega_coordinates` must be one of {OMEGA_COORDINATES}, got {omega_coordinates!r}.")
     check_steps(steps, substeps)
-    if isinstance(contact0, ContactPoint):
-        rotation, _ = contact_pose(fixed_surface, moving_surface, contact0, fixed_orientation=oa,
-                                   moving_orientation=ob)
-        contact0 = AmbientContact(contact0.uv_fixed, contact0.uv_moving, rotation)
-    c0 = _as_ambient_contact(contact0, fixed_surface, moving_surface)
+    c0 = ambient_start(fixed_surface, moving_surface, contact0, oa, ob)
     dtype = c0.rotation.dtype
     omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), dtype)
     slip_fn, slip_value = _checks.split_time_function(jnp.zeros(3) if slip is None else slip, "slip", (3,), dtype)
-    if _checks.is_concrete(c0):  # fail fast, before compiling the integrator
-        ga0, gb0, rel0 = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
-        _ambient_geometry(fixed_surface, moving_surface, c0, oa, ob, "contact0")  # regular charts
-        _check_start(fixed_surface, moving_surface, c0, ga0, gb0)
-        if bool(_is_singular(rel0)):
-            raise ValueError(_singular_message(rel0, "at the initial contact"))
     motion = _checks.call_cached(_roll_ambient, tuple(range(8)), fixed_surface, moving_surface, omega_fn, slip_fn,
                                  oa, ob, omega_coordinates == "fixed", (int(steps), int(substeps)), c0,
                                  jnp.asarray(duration, dtype), omega_value, slip_value)

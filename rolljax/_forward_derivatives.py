@@ -50,13 +50,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
-from ._ambient import _align, _check_start, _start, ambient_rates
+from ._ambient import _align, ambient_rates, ambient_start
 from ._contact_geometry import (
     AmbientContact,
     ContactPoint,
     Surface,
-    _ambient_geometry,
-    _as_ambient_contact,
     _as_contact_point,
     _check_surfaces,
     _geometry,
@@ -64,7 +62,6 @@ from ._contact_geometry import (
     _pose,
     _relative,
     _singular_message,
-    contact_pose,
 )
 from ._drive import OMEGA_COORDINATES, time_function
 from ._forward import Omega, _as_rhs, _forward_rates
@@ -303,16 +300,12 @@ def forward_derivatives(fixed_surface: Surface, moving_surface: Surface, contact
         c0 = _as_contact_point(contact0)
         dtype = c0.angle.dtype
     else:
-        if isinstance(contact0, ContactPoint):  # two charts' contact made ambient (raises on a level set)
-            rotation, _ = contact_pose(fixed_surface, moving_surface, contact0, fixed_orientation=oa,
-                                       moving_orientation=ob)
-            contact0 = AmbientContact(contact0.uv_fixed, contact0.uv_moving, rotation)
-        c0 = _as_ambient_contact(contact0, fixed_surface, moving_surface)
+        c0 = ambient_start(fixed_surface, moving_surface, contact0, oa, ob)  # (checked there)
         dtype = c0.rotation.dtype
     omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), dtype)
     slip_fn, slip_value = _checks.split_time_function(jnp.zeros(3) if slip is None else slip, "slip", (3,), dtype)
-    if _checks.is_concrete(c0):  # fail fast, before compiling the expansion
-        _check_contact0(fixed_surface, moving_surface, c0, oa, ob, chart_form)
+    if chart_form and _checks.is_concrete(c0):  # fail fast, before compiling the expansion
+        _check_contact0(fixed_surface, moving_surface, c0, oa, ob)
     result = _checks.call_cached(_derivatives, tuple(range(10)), fixed_surface, moving_surface, omega_fn, slip_fn,
                                  oa, ob, omega_coordinates == "fixed", chart_form, order, method, c0, omega_value,
                                  slip_value)
@@ -325,16 +318,10 @@ def forward_derivatives(fixed_surface: Surface, moving_surface: Surface, contact
     return result
 
 
-def _check_contact0(fixed_surface: Surface, moving_surface: Surface, c0: ContactPoint | AmbientContact, oa: int,
-                    ob: int, chart_form: bool) -> None:
-    """The eager checks of :func:`rolljax.roll_forward` at the start: charts, surfaces, normals, curvature."""
-    if chart_form:
-        _, ga, gb = _geometry(fixed_surface, moving_surface, c0, oa, ob)
-        rel = _relative(ga, gb, c0.angle)
-    else:
-        ga, gb, rel = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
-        _ambient_geometry(fixed_surface, moving_surface, c0, oa, ob, "contact0")  # regular charts
-        _check_start(fixed_surface, moving_surface, c0, ga, gb)
+def _check_contact0(fixed_surface: Surface, moving_surface: Surface, c0: ContactPoint, oa: int, ob: int) -> None:
+    """The eager checks of :func:`rolljax.roll_forward`'s chart form at the start: charts, curvature."""
+    _, ga, gb = _geometry(fixed_surface, moving_surface, c0, oa, ob)
+    rel = _relative(ga, gb, c0.angle)
     if bool(_is_singular(rel)):
         raise ValueError(_singular_message(rel, "at the initial contact"))
 
