@@ -43,7 +43,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
-from ._curve import Curve
+from ._contact import as_contact
+from ._curve import Curve, as_curve
 from ._vector import norm
 
 Array = jax.Array
@@ -153,7 +154,7 @@ def arc_length(curve: Curve, t0: Array, t1: Array, panels: int = 16, nodes: int 
         >>> round(float(rolljax.arc_length(plane_curve, 0.0, 1.0)), 5)  # sides 1, 2, 1; panels split at the corners
         4.0
     """
-    _checks.as_curve(curve)
+    as_curve(curve)
     _check_quadrature(panels, nodes)
     t0 = _checks.as_float_scalar(t0, "t0")
     t1 = _checks.as_float_scalar(t1, "t1")
@@ -191,7 +192,7 @@ def arc_length_inverse(curve: Curve, t0: Array, s: Array, iterations: int = 8, p
         >>> round(float(rolljax.arc_length_inverse(circle, 0.0, jnp.pi)), 4)  # radius 2: t = s / 2 = pi / 2
         1.5708
     """
-    _checks.as_curve(curve)
+    as_curve(curve)
     _check_quadrature(panels, nodes)
     _checks.static_int(iterations, "iterations")
     t0 = _checks.as_float_scalar(t0, "t0")
@@ -250,7 +251,7 @@ def paired_states(contact, state0: Array, s: Array, iterations: int = 8, panels:
     """
     from ._checks import as_state
 
-    _checks.as_contact(contact)
+    as_contact(contact)
     state0 = as_state(state0, "state0")
     s = _checks.as_real_array(s, "s", "a real number or an array of shape (n,)").astype(state0.dtype)
     if s.ndim > 1:

@@ -204,17 +204,6 @@ def check_positive(value: Any, name: str) -> None:
             raise ValueError(f"`{name}` must be a positive number, got {arr.item()!r}.")
 
 
-def as_curve(curve: Any, name: str = "curve") -> Any:
-    from ._curve import Curve  # local import: _curve imports this module
-
-    if not isinstance(curve, Curve):
-        raise TypeError(
-            f"`{name}` must be a rolljax.Curve, got {type(curve).__name__}; build one with "
-            "rolljax.Curve(point, normal), rolljax.curve_on_surface or rolljax.curve_on_implicit."
-        )
-    return curve
-
-
 def check_orientation(orientation: Any, name: str = "orientation") -> int:
     """``orientation`` as the Python int ``+1`` or ``-1`` (static); bools and anything else raise naming ``name``."""
     ok = (not isinstance(orientation, (bool, np.bool_, str)) and is_concrete(orientation)
@@ -222,14 +211,6 @@ def check_orientation(orientation: Any, name: str = "orientation") -> int:
     if not ok:
         raise ValueError(f"`{name}` must be +1 or -1, got {orientation!r}.")
     return int(orientation)
-
-
-def as_contact(contact: Any, name: str = "contact") -> Any:
-    from ._contact import Contact  # local import: _contact imports this module
-
-    if not isinstance(contact, Contact):
-        raise TypeError(f"`{name}` must be a rolljax.Contact, got {describe(contact)}.")
-    return contact
 
 
 def static_float(value: Any, name: str, minimum: float | None = None) -> float:

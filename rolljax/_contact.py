@@ -21,13 +21,13 @@ with the induced invariants :math:`k^* = k(B) - k(A)` of eq. (11).  The spin
 from __future__ import annotations
 
 import dataclasses
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 
 from . import _checks
-from ._curve import Curve
+from ._curve import Curve, as_curve
 from ._frame import Frame, Invariants, check_frame_values, frame_components
 from ._vector import stack
 
@@ -63,7 +63,7 @@ class Contact:
 
     def __post_init__(self) -> None:
         for name in ("fixed", "moving"):
-            _checks.as_curve(getattr(self, name), name)
+            as_curve(getattr(self, name), name)
 
 
 jax.tree_util.register_dataclass(Contact, data_fields=["fixed", "moving"], meta_fields=[])
@@ -104,9 +104,15 @@ class Kinematics(NamedTuple):
     rates: Array
 
 
-def _check_contact(contact: Contact) -> None:
+def as_contact(contact: Any, name: str = "contact") -> Contact:
+    """``contact`` if it is a :class:`Contact`; a ``TypeError`` naming ``name`` otherwise."""
     if not isinstance(contact, Contact):
-        raise TypeError(f"`contact` must be a rolljax.Contact, got {type(contact).__name__}.")
+        raise TypeError(f"`{name}` must be a rolljax.Contact, got {_checks.describe(contact)}.")
+    return contact
+
+
+def _check_contact(contact: Contact) -> None:
+    as_contact(contact)
 
 
 def _as_sigma(sigma: Array) -> Array:

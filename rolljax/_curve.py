@@ -70,6 +70,16 @@ class Curve:
 jax.tree_util.register_dataclass(Curve, data_fields=[], meta_fields=["point", "normal", "surface", "path"])
 
 
+def as_curve(curve: Any, name: str = "curve") -> Curve:
+    """``curve`` if it is a :class:`Curve`; a ``TypeError`` naming ``name`` otherwise."""
+    if not isinstance(curve, Curve):
+        raise TypeError(
+            f"`{name}` must be a rolljax.Curve, got {type(curve).__name__}; build one with "
+            "rolljax.Curve(point, normal), rolljax.curve_on_surface or rolljax.curve_on_implicit."
+        )
+    return curve
+
+
 def _surface_point(surface: Callable, uv: Array, name: str = "surface") -> Array:
     return _checks.check_output_shape(surface(uv), (3,), name)
 

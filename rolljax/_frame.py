@@ -29,7 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
-from ._curve import Curve
+from ._curve import Curve, as_curve
 from ._surface import ImplicitSurface, check_surface, coordinate_size, local_geometry, sym_eig2
 from ._vector import Vec, ccross, cdot, components, cross, cunit, stack
 
@@ -179,7 +179,7 @@ def darboux_frame(curve: Curve, t: Array) -> Frame:
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
     """
     t = _checks.as_float_scalar(t, "t")
-    frame, inv = _frame_and_invariants_jit(_checks.as_curve(curve), t)
+    frame, inv = _frame_and_invariants_jit(as_curve(curve), t)
     check_frame_values(curve, t, frame, inv)
     return frame
 
@@ -205,7 +205,7 @@ def invariants(curve: Curve, t: Array) -> Invariants:
         [1.41421, 0.0, -0.5, 0.5]
     """
     t = _checks.as_float_scalar(t, "t")
-    frame, inv = _frame_and_invariants_jit(_checks.as_curve(curve), t)
+    frame, inv = _frame_and_invariants_jit(as_curve(curve), t)
     check_frame_values(curve, t, frame, inv)
     return inv
 

@@ -29,7 +29,7 @@ import jax.numpy as jnp
 from . import _checks
 from ._arclength import arc_length
 from ._contact import Contact, Kinematics, _check_contact, kinematics_unchecked
-from ._curve import Curve
+from ._curve import Curve, as_curve
 from ._so3 import vee
 from ._vector import dot, norm
 
@@ -177,7 +177,7 @@ def arc_length_mismatch(
         4.0
     """
     for curve, name in ((fixed, "fixed"), (moving, "moving")):
-        _checks.as_curve(curve, name)
+        as_curve(curve, name)
     a = _checks.check_array_shape(fixed_span, "fixed_span", (2,))
     b = _checks.check_array_shape(moving_span, "moving_span", (2,))
     return (arc_length(fixed, a[0], a[1]) - arc_length(moving, b[0], b[1])) ** 2
