@@ -292,7 +292,9 @@ CASES = [(name, fn, valid, arg, bad) for name, fn, valid, spec in TABLE for arg,
 
 
 def _id(value):
+    """A test id that is the same in every process (xdist workers must collect the same ids)."""
     text = repr(value) if not isinstance(value, jax.Array) else f"array{value.shape}{value.dtype}"
+    text = re.sub(r" at 0x[0-9a-f]+", "", text)  # default reprs carry a memory address
     return re.sub(r"\s+", "", text)[:30]
 
 
