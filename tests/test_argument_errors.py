@@ -4,11 +4,12 @@ For every public function (as enumerated by tests/test_docs.py) there is one val
 argument of it a list of bad values: wrong types (a string, None, a list of strings, a dict, a number
 where a callable is expected), wrong shapes and wrong values (a bool or a float for an int, a negative
 count, an unknown option, NaN where a value check exists). Each bad call must raise ``TypeError`` or
-``ValueError`` with a message that names the argument in backticks (```sigma```, or a field of it such as
-```contact0.uv_fixed```) and says what was expected. The checks come before any integrator or expansion
-is compiled, so the walk is quick. Each valid call is run once too (so a case fails because of its bad
-value, not because the rest of the call is wrong), and every argument of every public function has
-cases (so a new function or argument cannot be added without them).
+``ValueError`` with a message that names the argument in backticks (for example "`sigma`", or a field of
+it such as "`contact0.uv_fixed`") and says what was expected ("must", "expected"). The checks come before
+any integrator or expansion is compiled, so the walk is quick. The valid calls that compile nothing long
+are run too (so a case fails because of its bad value, not because the rest of the call is wrong), and
+every argument of every public function has cases (so a new function or argument cannot be added
+without them).
 """
 
 from __future__ import annotations
