@@ -1,14 +1,16 @@
 """Compile time as a measured cost: the first and second call of every call the documentation shows.
 
-    python benchmarks/bench_compile.py [--quick] [--classic] [--repeat 1] [--markdown FILE]
+    python benchmarks/bench_compile.py [--quick] [--classic] [--repeat 1] [--only TEXT,...] [--markdown FILE]
+    python benchmarks/bench_compile.py --programs
 
 For each call shown in README.md's python blocks ("A ten-line example", "Batching and differentiation",
 "Higher-order derivatives", "Contact-path design") and in the python blocks of docs/*.md, and for
 ``motion_derivatives`` at orders 1 to 4 and ``roll``, ``roll_forward`` (chart form and chart-free form) and
 ``rolling_errors`` at steps = 10, 100 and 1000, a fresh Python process
 
-  1. enables float64 (``jax.config.update("jax_enable_x64", True)``: the blocks do not set it themselves,
-     and their checks, e.g. ``slip < 1e-9``, are float64's),
+  1. runs the block's imports and enables float64 the way README.md's blocks do (their line
+     ``jax.config.update("jax_enable_x64", True)`` after the imports; the docs/*.md blocks, which do not set it,
+     and the extra calls get the same line at the same place),
   2. runs the block's setup (imports, contacts, arrays, and the functions passed as ``sigma``/``omega``/``loss``,
      bound to names so that the second call can pass the same objects: a new ``lambda`` compiles anew, as
      README.md says) and, for a call the user writes as ``jax.jit(...)(x)``, binds the jitted function to a
@@ -38,6 +40,11 @@ call under 3 s except a ``fit`` (under 8 s); ``motion_derivatives`` at orders 1 
 ``roll_forward`` and ``rolling_errors`` under 3 s for any steps; second calls compile nothing.  The goals
 for the docs/*.md calls are taken to be those of the README's.  The machine is shared: the load average
 is printed at the start and the end; single runs are noisy (``--repeat N`` takes medians of N processes).
+With a persistent compilation cache configured (``JAX_COMPILATION_CACHE_DIR``) a cache hit is still counted as
+a compilation (the event times the lookup too).
+
+``--programs`` prints instead the size (jaxpr equations, optimised HLO instructions and fusions) and the trace,
+lowering and XLA time of the main programs behind the slowest calls, with XLA's default and classic emitters.
 """
 
 from __future__ import annotations
@@ -65,7 +72,6 @@ t_process = time.perf_counter()
 spec = json.loads(sys.argv[1])
 import jax
 from jax import monitoring
-jax.config.update("jax_enable_x64", True)
 KINDS = {"/jax/core/compile/jaxpr_trace_duration": "trace",
          "/jax/core/compile/jaxpr_to_mlir_module_duration": "lower",
          "/jax/core/compile/backend_compile_duration": "xla"}
@@ -95,10 +101,12 @@ def summary(events, wall):
         p = programs.setdefault(name, {"trace": 0.0, "lower": 0.0, "xla": 0.0, "n": 0})
         p[kind] += d
         p["n"] += kind == "xla"
-    top = sorted(programs.items(), key=lambda kv: -(kv[1]["xla"] + kv[1]["trace"] + kv[1]["lower"]))[:4]
+    ranked = sorted(programs.items(), key=lambda kv: -(kv[1]["xla"] + kv[1]["trace"] + kv[1]["lower"]))
+    rest = [p for n, p in ranked if n != max(programs, key=lambda n: programs[n]["xla"], default=None)]
     return {"total": wall, "trace": tlx - lx, "lower": lx - x, "xla": x, "other": wall - tlx,
             "compiles": sum(k == "xla" for k, *_ in events), "traces": sum(k == "trace" for k, *_ in events),
-            "top": [[n, round(p["trace"], 3), round(p["lower"], 3), round(p["xla"], 3), p["n"]] for n, p in top]}
+            "top": [[n, round(p["trace"], 3), round(p["lower"], 3), round(p["xla"], 3), p["n"]] for n, p in ranked[:4]],
+            "rest": [sum(p["n"] for p in rest), round(sum(p["lower"] + p["xla"] for p in rest), 3)]}
 
 def ready(tree):
     for leaf in jax.tree_util.tree_leaves(tree):
@@ -145,6 +153,7 @@ TEN = """
 import jax, jax.numpy as jnp
 import rolljax
 from rolljax import surfaces, paths
+jax.config.update("jax_enable_x64", True)  # float64 (JAX defaults to float32); set it before any computation
 
 fixed = rolljax.curve_on_surface(surfaces.torus(2.0, 0.7), paths.line([0.2, 0.3], [0.35, 0.6]))
 moving = rolljax.curve_on_surface(surfaces.sphere(0.4), lambda t: jnp.stack([1.5 + 0.3 * jnp.sin(t), 0.8 * t]),
@@ -156,6 +165,7 @@ sigma = lambda t: 1.0 + 0.3 * jnp.sin(t)
 BATCH = """
 import jax, jax.numpy as jnp
 import rolljax
+jax.config.update("jax_enable_x64", True)  # float64 (JAX defaults to float32); set it before any computation
 
 def omega(v0, state):
     return rolljax.angular_velocity(rolljax.examples.viviani_paraboloid(1.0, v0), state, 1.0)
@@ -170,9 +180,10 @@ jac = jax.jacfwd(omega)
 """
 
 HIGHER = """
-import jax.numpy as jnp
+import jax, jax.numpy as jnp
 import rolljax
 from rolljax import examples
+jax.config.update("jax_enable_x64", True)  # float64 (JAX defaults to float32); set it before any computation
 
 contact = examples.viviani_paraboloid(1.0, 0.5)
 sigma = lambda t: 1.0 + 0.3 * jnp.sin(t)
@@ -182,6 +193,7 @@ DESIGN = """
 import jax, jax.numpy as jnp
 import rolljax
 from rolljax import examples, losses
+jax.config.update("jax_enable_x64", True)  # float64 (JAX defaults to float32); set it before any computation
 
 s = jnp.linspace(0.0, 3.0, 50)
 start = jnp.array([0.3, 0.2])
@@ -200,6 +212,7 @@ DOCS_BATCH = """
 import jax, jax.numpy as jnp
 import rolljax
 from rolljax import examples
+jax.config.update("jax_enable_x64", True)  # float64 (JAX defaults to float32); set it before any computation
 
 contact = examples.viviani_paraboloid(1.0, 0.5)
 states = jnp.stack([jnp.linspace(0, 3, 10_000), jnp.linspace(-1, 1, 10_000)], -1)
@@ -232,6 +245,8 @@ f_sharded = jax.jit(jax.vmap(lambda s: rolljax.angular_velocity(contact, s, 1.0)
 FORWARD = """
 import jax.numpy as jnp, rolljax
 from rolljax import surfaces, paths
+import jax
+jax.config.update("jax_enable_x64", True)  # float64 (JAX defaults to float32); set it before any computation
 
 plane, ball = surfaces.plane(), surfaces.sphere(1.0)
 c0 = rolljax.ContactPoint(uv_fixed=jnp.zeros(2), uv_moving=jnp.array([jnp.pi / 2, 0.0]), angle=jnp.pi / 2)
@@ -243,6 +258,8 @@ circle = paths.circle([0.0, 0.0], 2.0, rate=0.5)
 
 AMBIENT = """
 import jax.numpy as jnp, rolljax
+import jax
+jax.config.update("jax_enable_x64", True)  # float64 (JAX defaults to float32); set it before any computation
 
 fixed_surface, moving_surface = rolljax.surfaces.implicit_plane(), rolljax.surfaces.implicit_sphere(0.5)
 a0 = rolljax.AmbientContact(jnp.zeros(3), jnp.array([0., 0., -0.5]), jnp.eye(3))
@@ -455,6 +472,89 @@ def markdown(selected: list[Case], table: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+PROGRAM_CHILD = r"""
+import json, re, sys, time
+import jax, jax.numpy as jnp
+jax.config.update("jax_enable_x64", True)
+import rolljax
+from rolljax import examples, paths, surfaces
+from rolljax._contact import kinematics_unchecked
+from rolljax._frame import frame_components
+
+fixed = rolljax.curve_on_surface(surfaces.torus(2.0, 0.7), paths.line([0.2, 0.3], [0.35, 0.6]))
+moving = rolljax.curve_on_surface(surfaces.sphere(0.4), lambda t: jnp.stack([1.5 + 0.3 * jnp.sin(t), 0.8 * t]),
+                                  orientation=-1)
+ten, viv = rolljax.Contact(fixed, moving), examples.viviani_paraboloid(1.0, 0.5)
+sigma = lambda t: 1.0 + 0.3 * jnp.sin(t)
+s0, batch = jnp.array([0.1, 0.2]), jnp.zeros((10_000, 2)) + jnp.array([0.1, 0.2])
+PROGRAMS = {
+    "kinematics, ten-line contact": (lambda s: kinematics_unchecked(ten, s, 1.0), s0),
+    "kinematics(...).omega only, ten-line contact": (lambda s: kinematics_unchecked(ten, s, 1.0).omega, s0),
+    "frame and invariants of A's curve (torus), ten-line": (lambda t: frame_components(fixed, t), s0[0]),
+    "frame and invariants of B's curve (sphere), ten-line": (lambda t: frame_components(moving, t), s0[0]),
+    "kinematics, example B": (lambda s: kinematics_unchecked(viv, s, 1.0), s0),
+    "kinematics(...).omega only, example B": (lambda s: kinematics_unchecked(viv, s, 1.0).omega, s0),
+    "vmap(kinematics), example B, 1e4 states": (jax.vmap(lambda s: kinematics_unchecked(viv, s, 1.0)), batch),
+    "vmap(kinematics(...).omega), example B, 1e4": (jax.vmap(lambda s: kinematics_unchecked(viv, s, 1.0).omega),
+                                                    batch),
+    "motion_derivatives order 1, example B, sigma(t)": (lambda s: rolljax.motion_derivatives(viv, s, sigma, 1), s0),
+    "motion_derivatives order 2, example B, sigma(t)": (lambda s: rolljax.motion_derivatives(viv, s, sigma, 2), s0),
+    "motion_derivatives order 3, example B, sigma(t)": (lambda s: rolljax.motion_derivatives(viv, s, sigma, 3), s0),
+    "roll, ten-line contact, sigma(t), 10 steps": (lambda s: rolljax.roll(ten, s, sigma, 3.0, 10), s0),
+    "rolling_errors, ten-line contact, 10 steps": (lambda s: rolljax.rolling_errors(ten, s, 1.0, 3.0, 10), s0),
+}
+if sys.argv[1] == "list":
+    print("JSON " + json.dumps(list(PROGRAMS)))
+    raise SystemExit
+fn, x = PROGRAMS[sys.argv[1]]
+
+def count(jaxpr):
+    n = 0
+    for eqn in jaxpr.eqns:
+        n += 1
+        for param in eqn.params.values():
+            for sub in param if isinstance(param, (list, tuple)) else [param]:
+                inner = getattr(sub, "jaxpr", sub)
+                if hasattr(inner, "eqns"):
+                    n += count(inner)
+    return n
+
+t0 = time.perf_counter(); traced = jax.jit(fn).trace(x)
+t1 = time.perf_counter(); lowered = traced.lower()
+t2 = time.perf_counter(); compiled = lowered.compile()
+t3 = time.perf_counter()
+hlo = compiled.as_text()
+print("JSON " + json.dumps(dict(trace=t1 - t0, lower=t2 - t1, xla=t3 - t2, eqns=count(traced.jaxpr),
+                                instructions=sum(" = " in line for line in hlo.splitlines()),
+                                fusions=len(re.findall(r"^\s*(?:ROOT )?\S+ = \S+ fusion\(", hlo, re.M)))))
+"""
+
+
+def program_sizes() -> None:
+    """``--programs``: the main programs behind the slow calls, traced, lowered and compiled by hand
+    (``jax.jit(f).trace(x).lower().compile()``, a fresh process per program and setting), with their size:
+    jaxpr equations (nested ones included), instructions and fusions of the optimised HLO.  Under
+    ``jax.jit`` of the user's, as here, the library's eager checks and caches are traced through."""
+
+    def child(arg: str, flags: str) -> dict:
+        env = dict(child_env(False), XLA_FLAGS=flags)
+        res = subprocess.run([sys.executable, "-c", PROGRAM_CHILD, arg], capture_output=True, text=True, env=env)
+        lines = [line for line in res.stdout.splitlines() if line.startswith("JSON ")]
+        if not lines:
+            raise RuntimeError(f"{arg}: {(res.stderr.strip().splitlines() or ['no output'])[-1]}")
+        return json.loads(lines[-1][5:])
+
+    base = child_env(False)["XLA_FLAGS"]
+    print("| program | jaxpr eqns | HLO instructions | fusions | trace | lower | XLA (default) | XLA (classic) |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for name in child("list", base):
+        a, b = child(name, base), child(name, (base + " " + FLAG).strip())
+        print(f"| {name} | {a['eqns']} | {a['instructions']} | {a['fusions']} | {a['trace']:.2f} | {a['lower']:.2f} | "
+              f"{a['xla']:.2f} | {b['xla']:.2f} |", flush=True)
+    load = os.getloadavg()
+    print(f"\nload average at end {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a subset (one call per kind, no console commands)")
@@ -464,7 +564,12 @@ def main() -> None:
                                                    "comma-separated texts")
     parser.add_argument("--markdown", default="", help="also write the markdown table to this file")
     parser.add_argument("--json", default="", help="also write every result (with the top programs) to this file")
+    parser.add_argument("--programs", action="store_true", help="instead: the sizes and compile times of the main "
+                                                                    "programs, default and classic emitters")
     args = parser.parse_args()
+    if args.programs:
+        program_sizes()
+        return
     only = [text for text in args.only.split(",") if text] or [""]
     selected = [c for c in cases() if (c.quick or not args.quick) and any(text in c.name for text in only)]
     env = child_env(args.classic)
@@ -485,6 +590,7 @@ def main() -> None:
                 continue
             f, s = res["first"], res["second"]
             top = "; ".join(f"{n} (trace {t:.2f}, XLA {x:.2f}, {k} compiles)" for n, t, _, x, k in f.get("top", [])[:2])
+            top += "; the other programs: {} compiles, lower + XLA {:.2f} s".format(*f.get("rest", (0, 0.0)))
             print(f"  {case.name}: first {f['total']:.2f} s (trace {f['trace']:.2f}, lower {f['lower']:.2f}, "
                   f"XLA {f['xla']:.2f}, {f['compiles']} compiles), second {s['total']:.3f} s ({s['compiles']} "
                   f"compiles){'; check ' + res['check'] if res.get('check') else ''}; top: {top}", flush=True)
