@@ -234,10 +234,13 @@ def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: Ambi
     if omega_coordinates not in OMEGA_COORDINATES:
         raise ValueError(f"`omega_coordinates` must be one of {OMEGA_COORDINATES}, got {omega_coordinates!r}.")
     check_steps(steps, substeps)
-    c0 = ambient_start(fixed_surface, moving_surface, contact0, oa, ob)
-    dtype = c0.rotation.dtype
+    # omega and slip first: a bad one fails before the start check compiles anything
+    dtype = jnp.result_type(float)
     omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), dtype)
     slip_fn, slip_value = _checks.split_time_function(jnp.zeros(3) if slip is None else slip, "slip", (3,), dtype)
+    c0 = ambient_start(fixed_surface, moving_surface, contact0, oa, ob)
+    dtype = c0.rotation.dtype
+    omega_value, slip_value = omega_value.astype(dtype), slip_value.astype(dtype)
     motion = _checks.call_cached(_roll_ambient, tuple(range(8)), fixed_surface, moving_surface, omega_fn, slip_fn,
                                  oa, ob, omega_coordinates == "fixed", (int(steps), int(substeps)), c0,
                                  jnp.asarray(duration, dtype), omega_value, slip_value)
