@@ -207,10 +207,6 @@ def _as_ambient_contact(contact: AmbientContact, fixed_surface: Surface, moving_
     return AmbientContact(a.astype(dtype), b.astype(dtype), r.astype(dtype))
 
 
-def _coordinates_text(surface: Surface, x: Array) -> str:
-    return f"{'x' if is_implicit(surface) else 'uv'} = {np.asarray(x)}"
-
-
 def _chart_message(name: str, uv: Array, where: str = "") -> str:
     return (
         f"`{name}` is singular at uv = {np.asarray(uv)}{where}: S_u x S_v vanishes (a singular point of the "
@@ -261,17 +257,6 @@ def _ambient_geometry(fixed_surface: Surface, moving_surface: Surface, contact: 
     _check_regular(fixed_surface, ga, c.point_fixed, "fixed_surface")
     _check_regular(moving_surface, gb, c.point_moving, "moving_surface")
     return c, ga, gb
-
-
-def _any_geometry(fixed_surface: Surface, moving_surface: Surface, contact: ContactPoint | AmbientContact,
-                  fixed_orientation: int, moving_orientation: int) -> tuple[_Local, _Local, Array]:
-    """Both local geometries and ``Q`` (B's tangent frame in A's) for either kind of contact."""
-    if isinstance(contact, AmbientContact):
-        oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
-        c, ga, gb = _ambient_geometry(fixed_surface, moving_surface, contact, oa, ob)
-        return ga, gb, _frame_rotation(ga, gb, c.rotation)
-    c, ga, gb = _geometry(fixed_surface, moving_surface, contact, fixed_orientation, moving_orientation)
-    return ga, gb, _rot2(c.angle)
 
 
 def relative_curvature(fixed_surface: Surface, moving_surface: Surface, contact: ContactPoint, *,
