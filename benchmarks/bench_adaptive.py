@@ -28,7 +28,7 @@ jax.config.update("jax_enable_x64", True)
 
 import rolljax  # noqa: E402
 from rolljax import examples  # noqa: E402
-from rolljax._motion import state_rates  # noqa: E402
+from rolljax._drives.along_curves import state_rates  # noqa: E402
 
 DURATION, SAMPLES = 3.0, 30
 

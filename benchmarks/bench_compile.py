@@ -494,8 +494,8 @@ import jax, jax.numpy as jnp
 jax.config.update("jax_enable_x64", True)
 import rolljax
 from rolljax import examples, paths, surfaces
-from rolljax._contact import kinematics_unchecked
-from rolljax._frame import frame_components
+from rolljax._contact.curve_pair import kinematics_unchecked
+from rolljax._geometry.frame import frame_components
 
 fixed = rolljax.curve_on_surface(surfaces.torus(2.0, 0.7), paths.line([0.2, 0.3], [0.35, 0.6]))
 moving = rolljax.curve_on_surface(surfaces.sphere(0.4), lambda t: jnp.stack([1.5 + 0.3 * jnp.sin(t), 0.8 * t]),

@@ -87,7 +87,7 @@ def motion_jet(contact, state, sigma_fn, order):
     from jax import lax
     from jax.experimental import jet
 
-    from rolljax._taylor import _pose, _rates
+    from rolljax._derivatives.along_curves import _pose, _rates
 
     dtype = state.dtype
     t0 = jnp.zeros((), dtype)

@@ -36,16 +36,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks, _so3, losses, paths, surfaces
-from ._arclength import _gauss_legendre
-from ._arclength import speed as _speed
-from ._bezier import bernstein
-from ._contact import Contact, Kinematics, kinematics_unchecked
-from ._curve import Curve, curve_on_surface, surface_normal
+from . import _checks, losses, paths, surfaces
+from ._contact.arclength import _gauss_legendre
+from ._contact.arclength import speed as _speed
+from ._contact.curve_pair import Contact, Kinematics, kinematics_unchecked
 from ._deprecation import warn_renamed
-from ._forward import roll_along
-from ._motion import RollingErrors, Trajectory, roll, rolling_errors
-from ._partner import partner_curve
+from ._drives.along_curves import RollingErrors, roll, rolling_errors
+from ._drives.forward import roll_along
+from ._geometry import so3 as _so3
+from ._geometry.bezier import bernstein
+from ._geometry.curve import Curve, curve_on_surface, surface_normal
+from ._trajectories.partner import partner_curve
+from ._trajectories.types import Trajectory
 
 Array = jax.Array
 

@@ -27,12 +27,12 @@ import jax
 import jax.numpy as jnp
 
 from . import _checks
-from ._arclength import arc_length
-from ._contact import Contact, Kinematics, _check_contact, kinematics_unchecked
-from ._curve import Curve, as_curve
+from ._contact.arclength import arc_length
+from ._contact.curve_pair import Contact, Kinematics, _check_contact, kinematics_unchecked
 from ._deprecation import module_getattr, renamed_keyword, renamed_value
-from ._so3 import vee
-from ._vector import dot, norm
+from ._geometry.curve import Curve, as_curve
+from ._geometry.so3 import vee
+from ._geometry.vector import dot, norm
 
 Array = jax.Array
 

@@ -28,7 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _checks
-from ._bezier import bezier_point
+from ._geometry.bezier import bezier_point
 
 Array = jax.Array
 Path = Callable[[Array], Array]

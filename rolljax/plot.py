@@ -19,9 +19,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import surfaces
-from ._curve import Curve
-from ._frame import frame_and_invariants
-from ._motion import Trajectory
+from ._geometry.curve import Curve
+from ._geometry.frame import frame_and_invariants
+from ._trajectories.types import Trajectory
 from .examples import PlateBall, PlateBallCheck, viviani_paraboloid
 
 FRAME_COLORS = ("tab:red", "tab:green", "tab:blue")

@@ -28,9 +28,9 @@ import jax
 import jax.numpy as jnp
 
 from . import _checks
-from ._bezier import bezier_point
-from ._surface import ImplicitSurface
-from ._vector import dot
+from ._geometry.bezier import bezier_point
+from ._geometry.surface import ImplicitSurface
+from ._geometry.vector import dot
 
 Array = jax.Array
 Surface = Callable[[Array], Array]

@@ -1,4 +1,4 @@
-"""Integration to a tolerance (rtol/atol): the Dormand-Prince 5(4) pair of rolljax._adaptive in every drive.
+"""Integration to a tolerance (rtol/atol): the Dormand-Prince 5(4) pair of rolljax._integrator.adaptive in every drive.
 
 References are independent of rolljax's integrators: the pair's order conditions, closed forms (example B's
 state by elliptic integrals, a ball on a plane), diffrax's Tsit5 at a tight tolerance and finite differences.
@@ -18,7 +18,10 @@ from scipy.optimize import brentq
 from scipy.special import ellipeinc
 
 import rolljax
-from rolljax import _adaptive, _forward, _motion, examples, surfaces
+from rolljax import examples, surfaces
+from rolljax._drives import along_curves as _motion
+from rolljax._drives import forward as _forward
+from rolljax._integrator import adaptive as _adaptive
 
 DURATION = 3.0
 RTOLS = jnp.array([1e-5, 1e-7, 1e-9, 1e-11])

@@ -20,10 +20,10 @@ from scipy.linalg import expm
 
 import rolljax
 from rolljax import paths, surfaces
-from rolljax._ambient import along_rates, ambient_rates
-from rolljax._contact_geometry import _frame_rotation, _pose, _relative, _relative_q, _rot2
-from rolljax._forward import _along_rates, _forward_rates
-from rolljax._surface import local_geometry
+from rolljax._contact.point import _frame_rotation, _pose, _relative, _relative_q, _rot2
+from rolljax._drives.ambient import along_rates, ambient_rates
+from rolljax._drives.forward import _along_rates, _forward_rates
+from rolljax._geometry.surface import local_geometry
 
 EXACT = 1e-12
 RATES = 1e-10

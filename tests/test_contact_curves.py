@@ -15,7 +15,7 @@ import pytest
 
 import rolljax
 from rolljax import examples, paths, surfaces
-from rolljax._arclength import speed
+from rolljax._contact.arclength import speed
 
 PLANE, BALL = surfaces.plane(), surfaces.sphere(1.0)
 LEVEL_PLANE, LEVEL_BALL = surfaces.implicit_plane(), surfaces.implicit_sphere(0.7)

@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 
 import rolljax
 from rolljax import examples, paths, surfaces
-from rolljax._so3 import hat
+from rolljax._geometry.so3 import hat
 
 TOL = 1e-8  # contact paths and pose after the round trip
 EXACT = 1e-10  # identities that hold at every sample up to rounding
@@ -477,7 +477,8 @@ def test_eager_calls_reuse_one_compilation():
     """roll_forward, roll_along and partner_rates compile once per set of functions and static
     options: new starts, durations and constant omegas or spins are traced (each call used to
     compile anew); an unhashable callable is compared by identity."""
-    from rolljax import _forward, _partner
+    from rolljax._drives import forward as _forward
+    from rolljax._trajectories import partner as _partner
 
     plane, ball = surfaces.plane(), surfaces.sphere(1.3)
     line = paths.line([0.0, 0.0], [1.0, 0.3])

@@ -46,7 +46,7 @@ def _everything(name):
     def run(control, Q, b):
         surface = make()
         path = paths.bezier(control)
-        one = lambda c, ts: jax.vmap(lambda t: rolljax._frame.frame_and_invariants(c, t))(ts)  # noqa: E731
+        one = lambda c, ts: jax.vmap(lambda t: rolljax._geometry.frame.frame_and_invariants(c, t))(ts)  # noqa: E731
         curve = rolljax.curve_on_surface(surface, path)
 
         # The base curve and its variants are one family, the path through t -> g(t) = a0 + a1 t + a3 t^3
@@ -67,7 +67,7 @@ def _everything(name):
         stacked = [jnp.stack(column) for column in zip(*table.values())]
         family = jax.vmap(variant)(*stacked)
         out = {key: jax.tree.map(lambda x, i=i: x[i], family) for i, key in enumerate(table)}
-        out["dframe"] = jax.vmap(jax.jacfwd(lambda t: rolljax._frame.frame_and_invariants(curve, t)[0]))(TS)
+        out["dframe"] = jax.vmap(jax.jacfwd(lambda t: rolljax._geometry.frame.frame_and_invariants(curve, t)[0]))(TS)
         out["d1"] = jax.vmap(jax.jacfwd(curve.point))(TS)
         out["d2"] = jax.vmap(jax.jacfwd(jax.jacfwd(curve.point)))(TS)
         out["curv"] = jax.vmap(lambda t: rolljax.surface_curvatures(surface, path(t)))(TS)
@@ -202,7 +202,7 @@ def test_curve_on_implicit_matches_parametric():
     chart = SURFACES["ellipsoid"][0]
     curve = rolljax.curve_on_surface(chart(), lambda t: jnp.stack([0.8 + 0.5 * t, 0.3 + 2.0 * t]))
     implicit = rolljax.curve_on_implicit(lambda x: (x[0] / a) ** 2 + (x[1] / b) ** 2 + (x[2] / c) ** 2 - 1, curve.point)
-    run = jax.jit(jax.vmap(lambda cv, t: rolljax._frame.frame_and_invariants(cv, t)[1], in_axes=(None, 0)))
+    run = jax.jit(jax.vmap(lambda cv, t: rolljax._geometry.frame.frame_and_invariants(cv, t)[1], in_axes=(None, 0)))
     i0, i1 = run(curve, TS), run(implicit, TS)
     for k in range(4):
         assert_rel(i1[k], i0[k], 1e-11)

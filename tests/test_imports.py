@@ -83,7 +83,8 @@ def test_the_cycle_finder_finds_cycles():
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": set(), "c": {"a", "b"}}) is None
     graph = _graph()
-    assert "_checks" in graph["_surface"] and "_surface" in graph["_ambient"]  # the parser sees real imports
+    assert "_checks" in graph["_geometry.surface"]  # the parser sees real imports
+    assert "_geometry.surface" in graph["_drives.ambient"]
     # and those of a subpackage's modules: relative to the subpackage, and from the package above
-    assert "_taylor_engine" in graph["_taylor"] and "_taylor_engine.plan" in graph["_taylor_engine.series"]
+    assert "_taylor_engine" in graph["_derivatives.along_curves"] and "_taylor_engine.plan" in graph["_taylor_engine.series"]
     assert {"_taylor_engine.ops", "_taylor_engine.rules"} <= graph["_taylor_engine.plan"]

@@ -23,7 +23,8 @@ import pytest
 import scipy.linalg
 
 import rolljax
-from rolljax import _so3, examples, surfaces
+from rolljax import examples, surfaces
+from rolljax._geometry import so3 as _so3
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 STEPS, DURATION = 400, 20.0

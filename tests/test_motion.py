@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 import rolljax
 from rolljax import examples
-from rolljax._contact import kinematics_unchecked
+from rolljax._contact.curve_pair import kinematics_unchecked
 
 SIGMA = lambda t: 1.0 + 0.3 * jnp.sin(t)  # noqa: E731
 
@@ -34,7 +34,7 @@ def _integrate_rigid_body(contact, state0, sigma, omega_fn, times):
         s, R, T = y[:2], y[2:11].reshape(3, 3), y[11:]
         w = omega_fn(s, sg)
         pa = rolljax.darboux_frame(contact.fixed, s[0]).point
-        dR = rolljax._so3.hat(w) @ R  # the spatial angular velocity: dR/dt = [omega]_x R
+        dR = rolljax._geometry.so3.hat(w) @ R  # the spatial angular velocity: dR/dt = [omega]_x R
         return jnp.concatenate([rolljax.contact_rates(contact, s, sg), dR.ravel(), jnp.cross(w, T - pa)])
 
     def rhs(t, y):

@@ -1,4 +1,4 @@
-"""SO(3) (rolljax._so3): group axioms, exp/log, quaternions, the nearest rotation, derivatives.
+"""SO(3) (rolljax._geometry.so3): group axioms, exp/log, quaternions, the nearest rotation, derivatives.
 
 In the manner of jaxlie's group-axiom tests: identities that hold for every rotation, on seeded
 random rotations and on the inputs that break formulas (the angle 0, the Taylor threshold, near pi,
@@ -20,7 +20,7 @@ from jax.experimental import jet
 from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
 
-from rolljax import _so3
+from rolljax._geometry import so3 as _so3
 
 # Compiled once per input shape: eager evaluation compiles every primitive separately, which dominates
 # the run time.  Eager calls are tested once, in test_batch_shapes_jit_and_vmap.

@@ -27,7 +27,7 @@ from helpers import assert_rel
 
 import rolljax
 from rolljax import examples, paths, surfaces
-from rolljax._so3 import hat
+from rolljax._geometry.so3 import hat
 from rolljax._taylor_engine import ode_series as _ode_series
 
 RTOL_METHODS = 1e-9  # Taylor mode against the reference
@@ -300,8 +300,8 @@ def test_jax_experimental_jet_agrees_on_the_disk():
     first coefficient is the rate, then one jet of the pose along ``(t, y(t))`` gives the pose's."""
     from jax.experimental import jet
 
-    from rolljax._motion import sigma_function
-    from rolljax._taylor import _pose, _rates
+    from rolljax._derivatives.along_curves import _pose, _rates
+    from rolljax._drives.along_curves import sigma_function
 
     c, state = examples.disk_on_plane(2.0, 0.5), jnp.array([0.3, 0.1])
     sigma = lambda t: 1.0 + 0.2 * t  # noqa: E731
@@ -432,8 +432,8 @@ def test_jax_has_every_primitive_the_engine_matches():
 
 def test_unrolled_and_loop_sweeps_agree_on_the_torus():
     """The two ways of running the recursion (straight-line code, one fori_loop) on a generic contact."""
-    from rolljax._motion import sigma_function
-    from rolljax._taylor import _rates_and_pose
+    from rolljax._derivatives.along_curves import _rates_and_pose
+    from rolljax._drives.along_curves import sigma_function
 
     state = jnp.array([0.3, -0.2])
     for with_omega in (False, True):  # the loop's function and the one the unrolled path runs
@@ -449,7 +449,7 @@ def test_unrolled_and_loop_sweeps_agree_on_the_torus():
 def test_low_order_path_matches_the_loop():
     """Up to order 2 omega is expanded from (16) by unrolled code; from order 3 on it is read off
     R' R^T by the loop: the two agree on the orders they share (the identity [omega]_x = R' R^T)."""
-    from rolljax import _taylor
+    from rolljax._derivatives import along_curves as _taylor
 
     c, state = examples.sphere_on_torus(), jnp.array([0.2, 0.1])
     assert _taylor._UNROLL_MAX_ORDER == 2
@@ -622,7 +622,7 @@ def test_a_where_that_switches_exactly_at_t0_gives_nan_derivatives(unroll):
     branch), so those are NaN; branches with equal coefficients pass (a norm that is 0 for all t),
     and so does a value compared with itself.  Only the values at t = 0 are compared: a predicate
     such as 0 * y == 0 also counts as a tie."""
-    from rolljax._vector import norm
+    from rolljax._geometry.vector import norm
 
     def fn(t, y):
         a, b = y[0], y[1]  # a = t, b = 0.5 + t

@@ -2,7 +2,7 @@ r"""Time derivatives of the rolling motion to any order, by Taylor-mode autodiff
 
 The paper notes that (16) "can be differentiated to any order".  Here that is a
 function call: along the rolling motion, with the contact state obeying the
-no-slip ODE (``s = s'``, see :mod:`rolljax._motion`)
+no-slip ODE (``s = s'``, see :mod:`rolljax._drives.along_curves`)
 
 .. math:: \dot y = f(t, y) = \sigma(t)\,\bigl[1/|L_t(y_A)|,\ 1/|L'_t(y_B)|\bigr],
 
@@ -42,7 +42,7 @@ batch with ``jax.vmap``.
   :mod:`rolljax._taylor_engine.chunked`), with the same values and derivatives as a
   plain ``vmap``.  There :math:`\omega` is read
   off the rotation, :math:`[\omega]_\times = \dot R R^\top`, which is what (16)
-  evaluates (see :mod:`rolljax._contact`).  Up to order 2 the same rules run as
+  evaluates (see :mod:`rolljax._contact.curve_pair`).  Up to order 2 the same rules run as
   straight-line code (``k`` static: at ``k = 1`` the sweep is a ``jvp``) and
   :math:`\omega` is expanded from (16) directly: faster at those orders.  The
   tests compare the two paths, and both with the reference.
@@ -94,11 +94,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._contact import Contact, _check_contact, kinematics_unchecked
-from ._motion import Sigma, sigma_function, state_rates
-from ._so3 import vee
-from ._taylor_engine import derivative_series, expand_mask, ode_series, shift_series
+from .. import _checks
+from .._contact.curve_pair import Contact, _check_contact, kinematics_unchecked
+from .._drives.along_curves import Sigma, sigma_function, state_rates
+from .._geometry.so3 import vee
+from .._taylor_engine import derivative_series, expand_mask, ode_series, shift_series
 
 Array = jax.Array
 
@@ -179,7 +179,7 @@ def _motion_taylor(contact: Contact, state: Array, sigma: Callable, order: int) 
     n1 = order + 2
     y, (rotation, translation) = ode_series(_rates_and_pose(contact, sigma, False), t0, state, n1)
     # [omega]_x = dR/dt R^T: the definition of B's angular velocity, which (16) evaluates
-    # (see rolljax._contact); a smaller traced function than (16), whose invariants need second
+    # (see rolljax._contact.curve_pair); a smaller traced function than (16), whose invariants need second
     # derivatives of the surfaces (faster, benchmarks/README.md).  The tests compare both.
     r = rotation[: order + 1]
     omega = vee(jnp.einsum("jab,jkcb->kac", derivative_series(rotation)[: order + 1], shift_series(r)))

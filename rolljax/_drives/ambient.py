@@ -29,9 +29,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._adaptive import control, raise_if_unfinished
-from ._contact_geometry import (
+from .. import _checks
+from .._contact.point import (
     AmbientContact,
     RelativeCurvature,
     Surface,
@@ -45,7 +44,14 @@ from ._contact_geometry import (
     _relative_q,
     _singular_message,
 )
-from ._drive import (
+from .._geometry.so3 import hat, rot_z
+from .._geometry.surface import coordinate_size, is_implicit, project, unit_normal
+from .._geometry.vector import cross, dot, norm
+from .._integrator.adaptive import control, raise_if_unfinished
+from .._integrator.fixed_step import solve
+from .._trajectories.types import Motion
+from .along_curves import joined, split
+from .common import (
     OMEGA_COORDINATES,
     check_steps,
     raise_if_chart_singular,
@@ -53,76 +59,8 @@ from ._drive import (
     stage_ok,
     time_function,
 )
-from ._integrate import solve
-from ._motion import joined, split
-from ._so3 import hat, rot_z
-from ._surface import coordinate_size, is_implicit, project, unit_normal
-from ._trajectory import TrajectoryMethods
-from ._vector import cross, dot, norm
 
 Array = jax.Array
-
-
-class _MotionFields(NamedTuple):
-    # the fields of :class:`Motion` (documented there)
-
-    time: Array
-    rotation: Array
-    translation: Array
-    omega: Array
-    point_fixed: Array
-    point_moving: Array
-    normal: Array
-    velocity: Array
-    speed: Array
-    direction: Array
-    slip: Array
-    rcond: Array
-    regular: Array
-    coordinates_fixed: Array
-    coordinates_moving: Array
-    # what the integrator did; defaults keep the fifteen-field constructor working
-    steps_accepted: Array | None = None
-    steps_rejected: Array | None = None
-    error_estimate: Array | None = None
-
-
-class Motion(_MotionFields, TrajectoryMethods):
-    """A sampled motion of B on A; every field has a leading axis of ``steps + 1`` samples.
-
-    The fields every drive has in common, plus the state of the chart-free drive.
-
-    Attributes:
-        time: ``(n,)``, from 0 to ``duration``.
-        rotation: ``(n, 3, 3)``, B's orientation, ``x_A = rotation @ x_B + translation``.
-        translation: ``(n, 3)``.
-        omega: ``(n, 3)``, B's angular velocity relative to A, in A's coordinates (the spatial
-            rate: ``d rotation/dt = [omega]_x rotation``).
-        point_fixed: ``(n, 3)``, the contact point on A, in A's coordinates.
-        point_moving: ``(n, 3)``, the contact point on B, in B's coordinates.
-        normal: ``(n, 3)``, the common unit normal (out of A, into B), in A's coordinates.
-        velocity: ``(n, 3)``, the contact point's velocity on A, in A's coordinates.
-        speed: ``(n,)``, ``|velocity|``, the rolling speed ``sigma``.
-        direction: ``(n, 3)``, ``velocity / speed`` (zero where the contact is at rest).
-        slip: ``(n, 3)``, the slip velocity (tangential part), A's coordinates.
-        rcond: ``(n,)``, how far the relative curvature is from singular
-            (:class:`~rolljax.RelativeCurvature`).
-        regular: ``(n,)`` bool, False from the first sample at which a chart became singular
-            (always True on implicit surfaces whose gradient does not vanish).
-        coordinates_fixed: ``(n, k)``, the state's contact coordinates on A (``uv`` on a chart,
-            the point on an implicit surface).
-        coordinates_moving: ``(n, k)``, the same on B.
-        steps_accepted, steps_rejected, error_estimate: ``(n,)``, what the integrator did to reach
-            each sample, as in :class:`~rolljax.Trajectory` (the error estimate is of the state
-            before each step's projection: the contact coordinates and, entrywise, the rotation).
-
-    Methods (:class:`~rolljax._trajectory.TrajectoryMethods`): ``quaternion``, B's orientation as
-    continuous unit quaternions ``(n, 4)``, ``(w, x, y, z)``; ``save(path)``, to ``.npz`` (every field,
-    read back by :func:`rolljax.load`) or ``.csv``.  :func:`rolljax.qpos` gives MuJoCo's free-joint
-    coordinates and :func:`rolljax.contact_curves` the contact curves on A and B.
-    """
-
-    __slots__ = ()
 
 
 class _Out(NamedTuple):
@@ -243,7 +181,7 @@ def ambient_start(fixed_surface: Surface, moving_surface: Surface, contact0: Amb
     """``contact0`` checked as the start of a chart-free drive (a two-chart :class:`~rolljax.ContactPoint`
     is turned into an :class:`~rolljax.AmbientContact` by its pose); eagerly, also its values: the points
     on their surfaces, the normals coincident, the relative curvature invertible."""
-    from ._contact_geometry import ContactPoint, contact_pose
+    from .._contact.point import ContactPoint, contact_pose
 
     if isinstance(contact0, ContactPoint):
         rotation, _ = contact_pose(fixed_surface, moving_surface, contact0, fixed_orientation=oa,
@@ -292,7 +230,7 @@ def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: Ambi
         >>> [round(float(x), 4) + 0.0 for x in m.translation[-1]]  # centre velocity r omega x e_z = (1, 0, 0)
         [1.0, 0.0, 0.5]
     """
-    from ._contact_geometry import _check_surfaces
+    from .._contact.point import _check_surfaces
 
     oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
     if omega_coordinates not in OMEGA_COORDINATES:
@@ -412,8 +350,8 @@ def roll_along_ambient(fixed_surface: Surface, fixed_path: Callable[[Array], Arr
     chart-free form.  ``rtol``, ``atol`` and ``max_steps`` integrate to a tolerance, as for
     :func:`rolljax.roll`.
     """
-    from ._contact_geometry import _check_surfaces
-    from ._drive import time_function as _tf
+    from .._contact.point import _check_surfaces
+    from .common import time_function as _tf
 
     oa, ob = _check_surfaces(fixed_surface, moving_surface, fixed_orientation, moving_orientation)
     _checks.check_callable(fixed_path, "fixed_path")

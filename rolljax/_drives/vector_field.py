@@ -47,14 +47,14 @@ from typing import Any, Callable, NamedTuple
 import jax
 import jax.numpy as jnp
 
-from . import _checks
-from ._ambient import _motion, _projector, along_evaluate, along_put_back, ambient_evaluate, path_on_fixed
-from ._contact import Contact, as_contact, kinematics_unchecked
-from ._contact_geometry import AmbientContact, ContactPoint, Surface, _check_surfaces
-from ._drive import OMEGA_COORDINATES, continuity
-from ._forward import _along_problem, _trajectory, forward_evaluate
-from ._motion import Trajectory, state_rates
-from ._surface import coordinate_size, is_implicit
+from .. import _checks
+from .._contact.curve_pair import Contact, as_contact, kinematics_unchecked
+from .._contact.point import AmbientContact, ContactPoint, Surface, _check_surfaces
+from .._geometry.surface import coordinate_size, is_implicit
+from .along_curves import Trajectory, state_rates
+from .ambient import _motion, _projector, along_evaluate, along_put_back, ambient_evaluate, path_on_fixed
+from .common import OMEGA_COORDINATES, continuity
+from .forward import _along_problem, _trajectory, forward_evaluate
 
 Array = jax.Array
 PyTree = Any

@@ -20,7 +20,7 @@ Other libraries (``docs/interop.md``):
   (a fixed body at the origin) and B's body frame the frame of B's surface.
 * Files: :meth:`TrajectoryMethods.save` writes ``.npz`` (every field, exactly; :func:`load` reads it
   back) or ``.csv`` (time, pose and contact, for spreadsheets and other languages; columns in
-  :data:`rolljax._io.CSV_COLUMNS`).
+  :data:`rolljax._trajectories.files.CSV_COLUMNS`).
 """
 
 from __future__ import annotations
@@ -33,8 +33,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks, _io
-from ._so3 import quaternion_continuous, to_quaternion
+from .. import _checks
+from .._geometry.so3 import quaternion_continuous, to_quaternion
+from . import files as _io
 
 Array = jax.Array
 PathLike = Union[str, "os.PathLike[str]"]
@@ -61,7 +62,7 @@ class TrajectoryMethods:
     def quaternion(self) -> Array:
         """``(..., n, 4)``: B's orientation as unit quaternions ``(w, x, y, z)``, continuous in sign.
 
-        The quaternion of ``rotation`` (Shepperd's method, :func:`rolljax._so3.to_quaternion`), with
+        The quaternion of ``rotation`` (Shepperd's method, :func:`rolljax._geometry.so3.to_quaternion`), with
         the sign of each sample chosen so that consecutive samples have a non-negative dot product
         (``q`` and ``-q`` are the same rotation): the sequence is continuous along the motion and
         starts with ``w >= 0``.  Scalar first, as MuJoCo and ``jaxlie.SO3(wxyz=...)`` expect.
@@ -73,7 +74,7 @@ class TrajectoryMethods:
 
         ``.npz``: every field as saved (dtypes, shapes and batch axes kept, None fields recorded as
         None) and the trajectory type; :func:`rolljax.load` gives back an equal trajectory, bit for
-        bit.  The layout (plain ``numpy.load``, no pickles) is in :mod:`rolljax._io`.
+        bit.  The layout (plain ``numpy.load``, no pickles) is in :mod:`rolljax._trajectories.files`.
 
         ``.csv``: one header row naming the columns, then one row per sample, numbers with 17
         significant digits (float64 read back exactly): ``time``; ``x, y, z``, B's origin in A's
@@ -148,7 +149,7 @@ def qpos(trajectory: TrajectoryMethods) -> Array:
     when A is the world (or a fixed body at the origin with the world's axes) and B's body frame
     is the frame of B's surface (the coordinates ``moving_surface`` or ``point_moving`` are given
     in).  Then ``[x, y, z]`` is ``translation`` (B's origin in A's coordinates) and ``[qw, qx, qy,
-    qz]`` is :attr:`~rolljax._trajectory.TrajectoryMethods.quaternion` (continuous in sign).  A
+    qz]`` is :attr:`~rolljax._trajectories.methods.TrajectoryMethods.quaternion` (continuous in sign).  A
     geom of B placed off B's body origin, or an A that is not the world, needs its own transform.
 
     MuJoCo's free-joint velocity ``qvel`` is ``[d translation/dt, rotation.T @ omega]``: the
@@ -176,7 +177,7 @@ def qpos(trajectory: TrajectoryMethods) -> Array:
 
 
 def load(path: PathLike) -> Any:
-    """Read a trajectory written by :meth:`~rolljax._trajectory.TrajectoryMethods.save` to a ``.npz``.
+    """Read a trajectory written by :meth:`~rolljax._trajectories.methods.TrajectoryMethods.save` to a ``.npz``.
 
     Gives back the saved type (:class:`~rolljax.Trajectory`, :class:`~rolljax.ForwardTrajectory` or
     :class:`~rolljax.Motion`) with every field as saved: NumPy arrays of the saved dtypes and shapes

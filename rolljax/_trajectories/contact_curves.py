@@ -28,7 +28,7 @@ smooth data.  The samples themselves carry the integrator's error; neighbouring 
 one exact solution by RK4's local error :math:`O(h^5/k^4)` (``k`` substeps), which this formula turns
 into :math:`O(h^3/k^4)` in the acceleration: use ``substeps >= 2`` where curvatures matter.  On a
 level set the interpolated point is put back on the surface by Newton steps
-(:func:`rolljax._surface.project`), a smooth map, so the curve stays :math:`C^2` and on the surface.
+(:func:`rolljax._geometry.surface.project`), a smooth map, so the curve stays :math:`C^2` and on the surface.
 
 Rates per trajectory type: a :class:`~rolljax.ForwardTrajectory` carries ``uv_fixed_rate`` and
 ``uv_moving_rate``; a :class:`~rolljax.Motion` carries A's contact velocity ``velocity`` and
@@ -58,14 +58,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._ambient import Motion
-from ._arclength import speed
-from ._curve import Curve, as_curve, curve_on_surface
-from ._forward import ForwardTrajectory
-from ._motion import Trajectory
-from ._surface import check_surface, is_implicit, local_geometry, project
-from .paths import hermite
+from .. import _checks
+from .._contact.arclength import speed
+from .._geometry.curve import Curve, as_curve, curve_on_surface
+from .._geometry.surface import check_surface, is_implicit, local_geometry, project
+from ..paths import hermite
+from .types import ForwardTrajectory, Motion, Trajectory
 
 Array = jax.Array
 

@@ -42,10 +42,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._contact import as_contact
-from ._curve import Curve, as_curve
-from ._vector import norm
+from .. import _checks
+from .._geometry.curve import Curve, as_curve
+from .._geometry.vector import norm
+from .curve_pair import as_contact
 
 Array = jax.Array
 
@@ -249,7 +249,7 @@ def paired_states(contact, state0: Array, s: Array, iterations: int = 8, panels:
         >>> [round(float(x), 4) for x in state]  # the equator has ds'/dt = 2: t' = s / 2
         [3.1416, 1.5708]
     """
-    from ._checks import as_state
+    from .._checks import as_state
 
     as_contact(contact)
     state0 = as_state(state0, "state0")

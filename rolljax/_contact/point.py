@@ -1,6 +1,6 @@
 r"""Two surfaces in point contact: the contact state, B's pose, and the relative curvature.
 
-The geometry shared by the forward problem (:mod:`rolljax._forward`) and by the
+The geometry shared by the forward problem (:mod:`rolljax._drives.forward`) and by the
 public helpers :func:`relative_curvature`, :func:`contact_pose` and
 :func:`contact_angle`; the derivation is in ``docs/forward.md``.
 
@@ -22,7 +22,7 @@ into A by ``R``), positive about the common normal:
 **Relative curvature.**  With the shape operator :math:`S = -dn` of each surface in
 its contact frame, :math:`S_B - S_A` (``S_B`` carried into A's frame by the angle
 :math:`\psi`) is what turns the contact velocity into B's tangential angular
-velocity, :math:`(S_B - S_A)\,v = \omega\times n` (see :mod:`rolljax._forward`); it is
+velocity, :math:`(S_B - S_A)\,v = \omega\times n` (see :mod:`rolljax._drives.forward`); it is
 singular for a line or patch contact (a cylinder or cone on a plane, a ball in a
 cup of its own radius).
 """
@@ -36,11 +36,19 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._deprecation import renamed_keyword
-from ._so3 import rot_z
-from ._surface import LocalGeometry, Surface, check_surface, coordinate_size, is_implicit, local_geometry, sym_eig2
-from ._vector import dot
+from .. import _checks
+from .._deprecation import renamed_keyword
+from .._geometry.so3 import rot_z
+from .._geometry.surface import (
+    LocalGeometry,
+    Surface,
+    check_surface,
+    coordinate_size,
+    is_implicit,
+    local_geometry,
+    sym_eig2,
+)
+from .._geometry.vector import dot
 
 Array = jax.Array
 _Local = LocalGeometry
@@ -99,7 +107,7 @@ def _pose(ga: _Local, gb: _Local, angle: Array) -> tuple[Array, Array]:
 
 
 def _dot2(a: Array, b: Array) -> Array:
-    """Dot product of 2-vectors (``rolljax._vector.dot`` is for 3-vectors only)."""
+    """Dot product of 2-vectors (``rolljax._geometry.vector.dot`` is for 3-vectors only)."""
     return a[0] * b[0] + a[1] * b[1]
 
 

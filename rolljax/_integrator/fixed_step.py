@@ -92,13 +92,14 @@ def solve(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callable[[PyTree], P
           project: Callable[[Array, PyTree], PyTree] | None = None,
           stage_ok: Callable[[PyTree, PyTree], Array] | None = None) -> tuple[Array, PyTree, PyTree, Array, Any]:
     """Every drive's entry point: :func:`integrate` (fixed steps) or, with a ``control``
-    (:class:`rolljax._adaptive.Control`), the tolerance-controlled pair of :mod:`rolljax._adaptive`.
+    (:class:`rolljax._integrator.adaptive.Control`), the tolerance-controlled pair of
+    :mod:`rolljax._integrator.adaptive`.
 
     Returns ``(times, states, outs, ok, stats)``, the first four as :func:`integrate` and
-    ``stats`` a :class:`rolljax._adaptive.Stats` per sample; for fixed steps it counts
+    ``stats`` a :class:`rolljax._integrator.adaptive.Stats` per sample; for fixed steps it counts
     ``i * substeps`` accepted steps, no rejected ones and a zero error estimate (RK4 makes none).
     """
-    from ._adaptive import Stats, integrate_adaptive
+    from .adaptive import Stats, integrate_adaptive
 
     if control is not None:
         return integrate_adaptive(evaluate, rhs, y0, duration, steps, control, project=project, stage_ok=stage_ok)

@@ -2,7 +2,7 @@ r"""What every drive shares: its time-function inputs, step options and chart fl
 
 A drive prescribes the motion (a pair of contact curves with a speed, B's angular velocity,
 a path on A with a spin, a slip) and supplies its state's rates and B's pose; the
-integrator is :func:`rolljax._integrate.integrate`.  This module holds the argument handling
+integrator is :func:`rolljax._integrator.fixed_step.integrate`.  This module holds the argument handling
 they have in common and the flag that marks a chart singularity along a motion.
 """
 
@@ -14,10 +14,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._contact_geometry import _chart_message
-from ._surface import LocalGeometry, is_implicit, local_geometry
-from ._vector import dot
+from .. import _checks
+from .._contact.point import _chart_message
+from .._geometry.surface import LocalGeometry, is_implicit, local_geometry
+from .._geometry.vector import dot
 
 Array = jax.Array
 

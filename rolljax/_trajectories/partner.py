@@ -52,10 +52,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._curve import Curve, curve_on_surface
-from ._forward import ForwardTrajectory, Spin, Surface, _along_problem, _as_rhs
-from .paths import hermite
+from .. import _checks
+from .._drives.forward import ForwardTrajectory, Spin, Surface, _along_problem, _as_rhs
+from .._geometry.curve import Curve, curve_on_surface
+from ..paths import hermite
 
 Array = jax.Array
 

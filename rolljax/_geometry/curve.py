@@ -27,9 +27,9 @@ from typing import Any, Callable
 import jax
 import jax.numpy as jnp
 
-from . import _checks
-from ._surface import ImplicitSurface, check_surface, is_implicit, local_geometry
-from ._vector import ccross, cdot, components, cunit, norm, stack, unit
+from .. import _checks
+from .surface import ImplicitSurface, check_surface, is_implicit, local_geometry
+from .vector import ccross, cdot, components, cunit, norm, stack, unit
 
 Array = jax.Array
 

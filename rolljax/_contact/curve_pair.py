@@ -26,11 +26,11 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 
-from . import _checks
-from ._curve import Curve, as_curve
-from ._deprecation import warn_renamed
-from ._frame import Frame, Invariants, check_frame_values, frame_components
-from ._vector import stack
+from .. import _checks
+from .._deprecation import warn_renamed
+from .._geometry.curve import Curve, as_curve
+from .._geometry.frame import Frame, Invariants, check_frame_values, frame_components
+from .._geometry.vector import stack
 
 Array = jax.Array
 

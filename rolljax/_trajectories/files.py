@@ -1,7 +1,7 @@
 """Trajectories in files: ``.npz`` (every field, exactly) and ``.csv`` (time, pose and contact, as text).
 
 The formats, independent of which drive made the trajectory (the trajectory types and the public
-``save``/``load`` are in :mod:`rolljax._trajectory`):
+``save``/``load`` are in :mod:`rolljax._trajectories.methods`):
 
 * ``.npz`` (NumPy's zip of ``.npy`` arrays, read with ``numpy.load(path)``, no pickles): one array per
   field that is not None, under the field's name, with its dtype and shape as saved (batch axes

@@ -25,81 +25,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._adaptive import Control, control, raise_if_unfinished
-from ._arclength import speed
-from ._contact import Contact, _check_contact, kinematics_unchecked
-from ._drive import continuity
-from ._integrate import integrate, solve
-from ._so3 import hat
-from ._trajectory import TrajectoryMethods
-from ._vector import cross, norm
+from .. import _checks
+from .._contact.arclength import speed
+from .._contact.curve_pair import Contact, _check_contact, kinematics_unchecked
+from .._geometry.so3 import hat
+from .._geometry.vector import cross, norm
+from .._integrator.adaptive import Control, control, raise_if_unfinished
+from .._integrator.fixed_step import integrate, solve
+from .._trajectories.types import Trajectory
+from .common import continuity
 
 Array = jax.Array
 Sigma = Union[float, Array, Callable[[Array], Array]]
-
-
-class _TrajectoryFields(NamedTuple):
-    # the fields of :class:`Trajectory` (documented there)
-
-    time: Array
-    state: Array
-    rotation: Array
-    translation: Array
-    omega: Array
-    sigma: Array
-    # the fields every drive's trajectory has; defaults keep the six-field constructor working
-    point_fixed: Array | None = None
-    point_moving: Array | None = None
-    normal: Array | None = None
-    regular: Array | None = None
-    direction: Array | None = None
-    # what the integrator did (every drive)
-    steps_accepted: Array | None = None
-    steps_rejected: Array | None = None
-    error_estimate: Array | None = None
-
-
-class Trajectory(_TrajectoryFields, TrajectoryMethods):
-    """A sampled rolling motion; every field has a leading axis of ``steps + 1`` samples.
-
-    Attributes:
-        time: ``(n,)``, from 0 to ``duration``, the start included.
-        state: ``(n, 2)``, the contact state ``[t_fixed, t_moving]``.
-        rotation: ``(n, 3, 3)``, B's orientation (``x_A = rotation @ x_B + translation``).
-        translation: ``(n, 3)``.
-        omega: ``(n, 3)``, B's angular velocity in A's coordinates, eq. (16).
-        sigma: ``(n,)``, the rolling speed ``ds/dt`` at each sample.
-        point_fixed: ``(n, 3)``, the contact point on A (on L), in A's coordinates.
-        point_moving: ``(n, 3)``, the contact point on B (on L'), in B's coordinates.
-        normal: ``(n, 3)``, the common unit normal ``e3`` (out of A, into B), in A's coordinates.
-        regular: ``(n,)`` bool, False from the first sample at which either curve's normal
-            vanished or reversed between two samples (a curve built on a chart that stepped
-            over a pole, where the normal of ``S_u x S_v`` flips); eager calls raise there.
-        direction: ``(n, 3)``, the rolling direction ``e1`` (the unit tangent of L, in A's
-            coordinates), so that the contact point on A moves with velocity ``sigma * direction``.
-        steps_accepted: ``(n,)`` int, the integrator's accepted steps to reach each sample (the
-            step that covers it included; ``i * substeps`` for fixed steps).
-        steps_rejected: ``(n,)`` int, its rejected step attempts so far (0 for fixed steps).
-        error_estimate: ``(n,)``, with ``rtol``/``atol``: the sum of the local error estimates
-            ``max |y5 - y4|`` of the accepted steps so far, in the state's units (an estimate, in
-            practice an upper bound, of the state's error; ``inf`` from a sample the integration did
-            not reach); 0 for fixed steps, for which RK4 makes no estimate.
-
-    ``speed`` is ``sigma`` under the name the other trajectory types use.
-
-    Methods (:class:`~rolljax._trajectory.TrajectoryMethods`): ``quaternion``, B's orientation as
-    continuous unit quaternions ``(n, 4)``, ``(w, x, y, z)``; ``save(path)``, to ``.npz`` (every field,
-    read back by :func:`rolljax.load`) or ``.csv``.  :func:`rolljax.qpos` gives MuJoCo's free-joint
-    coordinates and :func:`rolljax.contact_curves` the contact curves on A and B.
-    """
-
-    __slots__ = ()
-
-    @property
-    def speed(self) -> Array:
-        """``(n,)``, the rolling speed ``sigma = ds/dt`` (the ``speed`` of the other trajectory types)."""
-        return self.sigma
 
 
 def sigma_function(sigma: Sigma) -> Callable[[Array], Array]:
@@ -155,7 +92,7 @@ def _roll(contact: Contact, sigma: Callable | None, state0: Array, sigma_value: 
 
 
 def split(tol: Control | None) -> tuple[int | None, tuple | None]:
-    """A checked :class:`rolljax._adaptive.Control` (or None) as a jitted body's static and traced parts."""
+    """A checked :class:`rolljax._integrator.adaptive.Control` (or None) as a jitted body's static and traced parts."""
     return (None, None) if tol is None else (tol.max_steps, (tol.rtol, tol.atol))
 
 

@@ -7,7 +7,7 @@ goes on each surface and where B ends up.  The full derivation is in
 ``docs/forward.md``; in short:
 
 The contact state, the conventions (which normal points where, the contact frames,
-the pose) and the relative curvature are in :mod:`rolljax._contact_geometry`.
+the pose) and the relative curvature are in :mod:`rolljax._contact.point`.
 
 **Rolling.**  With the shape operator :math:`S = -dn`, so that
 :math:`k_n(w) = \langle Sw, w\rangle` and :math:`\tau_g(w) = \langle Sw, n\times w\rangle`
@@ -49,10 +49,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._adaptive import control, raise_if_unfinished
-from ._ambient import Motion, roll_along_ambient, roll_ambient
-from ._contact_geometry import (
+from .. import _checks
+from .._contact.point import (
     AmbientContact,
     ContactPoint,
     Surface,
@@ -69,7 +67,14 @@ from ._contact_geometry import (
     _rot2,
     _singular_message,
 )
-from ._drive import (
+from .._geometry.surface import is_implicit
+from .._geometry.vector import norm
+from .._integrator.adaptive import control, raise_if_unfinished
+from .._integrator.fixed_step import solve
+from .._trajectories.types import ForwardTrajectory
+from .along_curves import joined, split
+from .ambient import Motion, roll_along_ambient, roll_ambient
+from .common import (
     OMEGA_COORDINATES,
     check_steps,
     raise_if_chart_singular,
@@ -77,90 +82,11 @@ from ._drive import (
     stage_ok,
     time_function,
 )
-from ._integrate import solve
-from ._motion import joined, split
-from ._surface import is_implicit
-from ._trajectory import TrajectoryMethods
-from ._vector import norm
 
 Array = jax.Array
 Omega = Union[Array, Callable[[Array], Array]]
 Spin = Union[float, Array, Callable[[Array], Array]]
 
-
-
-class _ForwardTrajectoryFields(NamedTuple):
-    # the fields of :class:`ForwardTrajectory` (documented there)
-
-    time: Array
-    uv_fixed: Array
-    uv_moving: Array
-    angle: Array
-    rotation: Array
-    translation: Array
-    omega: Array
-    velocity: Array
-    speed: Array
-    direction: Array
-    uv_fixed_rate: Array
-    uv_moving_rate: Array
-    angle_rate: Array
-    rcond: Array
-    # the fields every drive's trajectory has; defaults keep the fourteen-field constructor working
-    point_fixed: Array | None = None
-    point_moving: Array | None = None
-    normal: Array | None = None
-    slip: Array | None = None
-    regular: Array | None = None
-    # what the integrator did (every drive)
-    steps_accepted: Array | None = None
-    steps_rejected: Array | None = None
-    error_estimate: Array | None = None
-
-
-class ForwardTrajectory(_ForwardTrajectoryFields, TrajectoryMethods):
-    """A sampled rolling motion; every field has a leading axis of ``steps + 1`` samples.
-
-    Attributes:
-        time: ``(n,)``, from 0 to ``duration``.
-        uv_fixed: ``(n, 2)``, the contact path on A (parameters).
-        uv_moving: ``(n, 2)``, the contact path on B (parameters).
-        angle: ``(n,)``, the relative angle ``psi`` (continuous, not wrapped).
-        rotation: ``(n, 3, 3)``, B's orientation, ``x_A = rotation @ x_B + translation``.
-        translation: ``(n, 3)``.
-        omega: ``(n, 3)``, B's angular velocity relative to A, in A's coordinates.
-        velocity: ``(n, 3)``, the contact point's velocity on A, in A's coordinates
-            (``rotation.T @ velocity`` is its velocity on B, in B's coordinates).
-        speed: ``(n,)``, the rolling speed ``sigma = |velocity| = ds/dt >= 0``.
-        direction: ``(n, 3)``, the rolling direction ``e1 = velocity / speed`` (A's
-            coordinates); the zero vector where the contact is at rest.
-        uv_fixed_rate, uv_moving_rate: ``(n, 2)``, ``d uv / dt`` on A and on B
-            (with the samples they give a cubic Hermite interpolant of the paths).
-        angle_rate: ``(n,)``, ``d psi / dt``.
-        rcond: ``(n,)``, how far the relative curvature ``S_B - S_A`` is from
-            singular (see :class:`RelativeCurvature`); :func:`roll_forward` needs
-            it above 1e-10 (float64).
-        point_fixed: ``(n, 3)``, the contact point on A, in A's coordinates.
-        point_moving: ``(n, 3)``, the contact point on B, in B's coordinates.
-        normal: ``(n, 3)``, the common unit normal (out of A, into B), in A's coordinates.
-        slip: ``(n, 3)``, the slip velocity (B's material point at the contact relative to A,
-            A's coordinates); zero for rolling without slip.
-        regular: ``(n,)`` bool, False from the first sample at which a chart became singular:
-            its Jacobian ``[S_u, S_v]`` lost rank (``sigma_min / sigma_max <= sqrt(eps)``, a
-            contact at a pole) or its normal reversed, between two samples or at an RK4 stage of
-            the steps in between (a motion that stepped over a pole, or stalled short of it); eager
-            calls raise there instead.
-        steps_accepted, steps_rejected, error_estimate: ``(n,)``, what the integrator did to reach
-            each sample, as in :class:`~rolljax.Trajectory` (the error estimate is of the integrated
-            state, ``(uv_fixed, uv_moving, angle)``, or ``(uv_moving, angle)`` for :func:`roll_along`).
-
-    Methods (:class:`~rolljax._trajectory.TrajectoryMethods`): ``quaternion``, B's orientation as
-    continuous unit quaternions ``(n, 4)``, ``(w, x, y, z)``; ``save(path)``, to ``.npz`` (every field,
-    read back by :func:`rolljax.load`) or ``.csv``.  :func:`rolljax.qpos` gives MuJoCo's free-joint
-    coordinates and :func:`rolljax.contact_curves` the contact curves on A and B.
-    """
-
-    __slots__ = ()
 
 
 # ----------------------------------------------------------------------------- rates of the state

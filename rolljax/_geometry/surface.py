@@ -44,8 +44,8 @@ from typing import Any, Callable, NamedTuple, Union
 import jax
 import jax.numpy as jnp
 
-from . import _checks
-from ._vector import cross, dot, norm, unit
+from .. import _checks
+from .vector import cross, dot, norm, unit
 
 Array = jax.Array
 Chart = Callable[[Array], Array]

@@ -49,9 +49,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._ambient import _align, ambient_rates, ambient_start
-from ._contact_geometry import (
+from .. import _checks
+from .._contact.point import (
     AmbientContact,
     ContactPoint,
     Surface,
@@ -63,11 +62,12 @@ from ._contact_geometry import (
     _relative,
     _singular_message,
 )
-from ._drive import OMEGA_COORDINATES, time_function
-from ._forward import Omega, _as_rhs, _forward_rates
-from ._taylor_engine import ode_series
-from ._surface import is_implicit, local_geometry, project, unit_normal
-from ._taylor import _UNROLL_MAX_ORDER, _all_derivatives, _check_order, _stack, _to_derivatives
+from .._drives.ambient import _align, ambient_rates, ambient_start
+from .._drives.common import OMEGA_COORDINATES, time_function
+from .._drives.forward import Omega, _as_rhs, _forward_rates
+from .._geometry.surface import is_implicit, local_geometry, project, unit_normal
+from .._taylor_engine import ode_series
+from .along_curves import _UNROLL_MAX_ORDER, _all_derivatives, _check_order, _stack, _to_derivatives
 
 Array = jax.Array
 

@@ -1,6 +1,6 @@
 r"""Integration to a tolerance: the Dormand-Prince 5(4) pair with step-size control and dense output.
 
-The same contract as :func:`rolljax._integrate.integrate` (a drive's ``evaluate(t, y)``,
+The same contract as :func:`rolljax._integrator.fixed_step.integrate` (a drive's ``evaluate(t, y)``,
 ``rhs(out)``, ``project(t, y)`` and ``stage_ok(first, out)``), with the step size chosen to keep
 the local error below a tolerance instead of fixed.
 
@@ -45,7 +45,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
+from .. import _checks
 
 Array = jax.Array
 PyTree = Any
@@ -158,7 +158,7 @@ def integrate_adaptive(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callabl
     """Integrate ``dy/dt = rhs(evaluate(t, y))`` from ``y0`` over ``[0, duration]`` to ``tolerance``.
 
     Returns ``(times, states, outs, ok, stats)``: the first four as
-    :func:`rolljax._integrate.integrate` (``n = steps + 1`` samples at ``duration * i / steps``;
+    :func:`rolljax._integrator.fixed_step.integrate` (``n = steps + 1`` samples at ``duration * i / steps``;
     ``ok[i]`` whether every stage of the steps that reach sample ``i + 1`` passed ``stage_ok``),
     and :class:`Stats`, per sample: the accepted and rejected steps taken to reach it (the step
     that covers it included; 0 at the start) and the sum of the local error estimates

@@ -38,8 +38,8 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
-from ._checks import epsilon, static_int
-from ._vector import cross, dot, norm
+from .._checks import epsilon, static_int
+from .vector import cross, dot, norm
 
 Array = jax.Array
 
@@ -71,7 +71,7 @@ def hat(w: Array) -> Array:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> from rolljax import _so3
+        >>> from rolljax._geometry import so3 as _so3
         >>> (_so3.hat(jnp.array([1.0, 2.0, 3.0])) @ jnp.array([0.0, 0.0, 1.0])).tolist()  # (1, 2, 3) x e_z
         [2.0, -1.0, 0.0]
     """
@@ -97,7 +97,7 @@ def vee(m: Array) -> Array:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> from rolljax import _so3
+        >>> from rolljax._geometry import so3 as _so3
         >>> _so3.vee(_so3.hat(jnp.array([1.0, 2.0, 3.0])) + jnp.eye(3)).tolist()
         [1.0, 2.0, 3.0]
     """
@@ -123,7 +123,7 @@ def exp(w: Array) -> Array:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> from rolljax import _so3
+        >>> from rolljax._geometry import so3 as _so3
         >>> R = _so3.exp(jnp.array([0.0, 0.0, jnp.pi / 2]))  # a quarter turn about z: x -> y
         >>> [round(float(x), 6) + 0.0 for x in R @ jnp.array([1.0, 0.0, 0.0])]
         [0.0, 1.0, 0.0]
@@ -168,7 +168,7 @@ def log(rotation: Array) -> Array:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> from rolljax import _so3
+        >>> from rolljax._geometry import so3 as _so3
         >>> [round(float(x), 6) + 0.0 for x in _so3.log(_so3.exp(jnp.array([0.3, -0.2, 0.1])))]
         [0.3, -0.2, 0.1]
         >>> [round(float(x), 6) + 0.0 for x in _so3.log(jnp.diag(jnp.array([-1.0, 1.0, -1.0])))]  # half turn
@@ -215,7 +215,7 @@ def rot_z(angle: Array) -> Array:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> from rolljax import _so3
+        >>> from rolljax._geometry import so3 as _so3
         >>> R = _so3.rot_z(jnp.array([0.0, jnp.pi / 2]))  # a batch of two
         >>> R.shape, [round(float(x), 6) + 0.0 for x in R[1] @ jnp.array([1.0, 0.0, 0.0])]
         ((2, 3, 3), [0.0, 1.0, 0.0])
@@ -263,7 +263,7 @@ def orthonormalize(matrix: Array, iterations: int = 6) -> Array:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> from rolljax import _so3
+        >>> from rolljax._geometry import so3 as _so3
         >>> R = _so3.orthonormalize(jnp.diag(jnp.array([1.1, 0.9, 1.0])) @ _so3.rot_z(0.5))
         >>> round(float(jnp.abs(R - _so3.rot_z(0.5)).max()), 6)
         0.0
@@ -297,7 +297,7 @@ def from_quaternion(quaternion: Array) -> Array:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> from rolljax import _so3
+        >>> from rolljax._geometry import so3 as _so3
         >>> R = _so3.from_quaternion(jnp.array([jnp.cos(0.25), 0.0, 0.0, jnp.sin(0.25)]))  # 0.5 rad about z
         >>> round(float(jnp.abs(R - _so3.rot_z(0.5)).max()), 6)
         0.0
@@ -328,7 +328,7 @@ def to_quaternion(rotation: Array) -> Array:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> from rolljax import _so3
+        >>> from rolljax._geometry import so3 as _so3
         >>> [round(float(x), 4) + 0.0 for x in _so3.to_quaternion(_so3.rot_z(1.0))]  # (cos 0.5, 0, 0, sin 0.5)
         [0.8776, 0.0, 0.0, 0.4794]
         >>> _so3.to_quaternion(jnp.diag(jnp.array([-1.0, 1.0, -1.0]))).tolist()  # a half turn about y
@@ -375,7 +375,7 @@ def quaternion_continuous(quaternions: Array) -> Array:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> from rolljax import _so3
+        >>> from rolljax._geometry import so3 as _so3
         >>> qs = jnp.array([[1.0, 0.0, 0.0, 0.0], [-0.5, 0.5, 0.5, 0.5], [0.0, 0.0, 0.0, -1.0]])
         >>> _so3.quaternion_continuous(qs).tolist()  # the second flips, the third keeps its sign
         [[1.0, 0.0, 0.0, 0.0], [0.5, -0.5, -0.5, -0.5], [0.0, 0.0, 0.0, -1.0]]

@@ -28,10 +28,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks
-from ._curve import Curve, as_curve
-from ._surface import ImplicitSurface, check_surface, coordinate_size, local_geometry, sym_eig2
-from ._vector import Vec, ccross, cdot, components, cross, cunit, stack
+from .. import _checks
+from .curve import Curve, as_curve
+from .surface import ImplicitSurface, check_surface, coordinate_size, local_geometry, sym_eig2
+from .vector import Vec, ccross, cdot, components, cross, cunit, stack
 
 Array = jax.Array
 
@@ -235,7 +235,7 @@ class SurfaceCurvatures(NamedTuple):
 
 def surface_curvatures(surface: Callable[[Array], Array] | ImplicitSurface, uv: Array,
                        orientation: int = 1) -> SurfaceCurvatures:
-    r"""Principal, Gaussian and mean curvature, from the shape operator of :mod:`rolljax._surface`.
+    r"""Principal, Gaussian and mean curvature, from the shape operator of :mod:`rolljax._geometry.surface`.
 
     The shape operator :math:`S = -dn` is written in an orthonormal tangent frame
     :math:`(t_1, t_2)`: on a chart :math:`t_1 = S_u/|S_u|`, :math:`t_2 = n \times t_1`, where it is
