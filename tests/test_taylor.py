@@ -591,6 +591,7 @@ def _at_ties_and_zeros():
         (1.0, lambda y: jnp.clip(y, 0.0, 1.0), lambda y: sp.Integer(1)),
         (0.0, lambda y: jnp.clip(y, 0.0, 1.0), lambda y: y),
         (0.0, lambda y: y**2.0 + y**3.0, lambda y: y**2 + y**3),  # the general power rule divides by y
+        (0.0, lambda y: y**0.0 * (1.0 + y), lambda y: 1 + y),  # a literal exponent 0: y ** 0 = 1, at y = 0 too
         (0.0, lambda y: jnp.tanh(y) + jax.nn.sigmoid(y), lambda y: sp.tanh(y) + 1 / (1 + sp.exp(-y))),
         (400.0, lambda y: jnp.tanh(y) + jax.nn.sigmoid(-2 * y), lambda y: sp.tanh(y) + 1 / (1 + sp.exp(2 * y))),
     ]

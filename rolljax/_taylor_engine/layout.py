@@ -54,7 +54,7 @@ class Layout:
         self.width = width
         cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros((0,), dt)  # noqa: E731
         self.left, self.right, self.weighted = cat(left, np.int32), cat(right, np.int32), cat(weighted, bool)
-        self.order = sorted(self.columns, key=self.columns.get)
+        self.order = sorted(self.columns, key=self.columns.__getitem__)
 
     def _indices(self, plan: Plan, ref: int, shape: tuple) -> np.ndarray:
         aval = plan.avals[ref]

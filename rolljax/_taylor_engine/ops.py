@@ -34,7 +34,7 @@ class Op:
 
     __slots__ = ("rule", "prim", "params", "ins", "in_avals", "outs", "out_avals", "extra", "slots")
 
-    def __init__(self, rule, prim, params, ins, in_avals, outs, out_avals, extra=None):
+    def __init__(self, rule, prim, params, ins, in_avals, outs, out_avals, extra: Any = None):
         self.rule, self.prim, self.params = rule, prim, params
         self.ins, self.in_avals, self.outs, self.out_avals = list(ins), list(in_avals), list(outs), list(out_avals)
         self.extra = extra

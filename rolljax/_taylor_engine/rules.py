@@ -318,6 +318,8 @@ POW = Rule("pow", _pow, sums=lambda op: [(op.ins[0], op.outs[0], True), (op.ins[
 
 def integer_power(x: Array, m: int) -> Array:
     """``x ** m`` by binary powering: products only (``m`` is static), finite at ``x = 0`` for ``m > 0``."""
+    if m == 0:  # y ** 0.0, a pow_p with a literal 0 exponent: 1, at y = 0 too
+        return jnp.ones_like(x)
     result, base, e = None, x, abs(m)
     while e:
         if e & 1:
@@ -325,6 +327,7 @@ def integer_power(x: Array, m: int) -> Array:
         e >>= 1
         if e:
             base = base * base
+    assert result is not None  # m != 0: the loop ran
     return 1.0 / result if m < 0 else result
 
 
