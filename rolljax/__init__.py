@@ -6,6 +6,7 @@ Trans. Robotics 26(2), 2010, in pure JAX: every function works under ``jax.jit``
 ``jax.vmap``, ``jax.grad`` and ``jax.jacfwd``.
 """
 
+import typing as _typing
 from importlib.metadata import PackageNotFoundError as _PackageNotFoundError
 from importlib.metadata import version as _version
 
@@ -87,12 +88,19 @@ def _warn_on_float32() -> None:
 
 _warn_on_float32()
 
-# Old names, for one release (CHANGELOG.md): each access warns with a rolljax.DeprecatedNameWarning.
-__getattr__ = _module_getattr("rolljax", {
-    "angular_velocity_frame": ("rolljax.angular_velocity_contact", lambda: angular_velocity_contact),
-    "roll_and_spin": ("rolljax.angular_velocity_parts", lambda: angular_velocity_parts),
-    "hermite_path": ("rolljax.paths.hermite", lambda: paths.hermite),
-})
+# Old names, for one release (CHANGELOG.md): each access warns with a rolljax.DeprecatedNameWarning.  Type
+# checkers see them as the new functions, and not the module __getattr__ (with it, any misspelt attribute of
+# rolljax would pass as Any).
+if _typing.TYPE_CHECKING:
+    angular_velocity_frame = angular_velocity_contact
+    roll_and_spin = angular_velocity_parts
+    hermite_path = paths.hermite
+else:
+    __getattr__ = _module_getattr("rolljax", {
+        "angular_velocity_frame": ("rolljax.angular_velocity_contact", lambda: angular_velocity_contact),
+        "roll_and_spin": ("rolljax.angular_velocity_parts", lambda: angular_velocity_parts),
+        "hermite_path": ("rolljax.paths.hermite", lambda: paths.hermite),
+    })
 
 try:
     __version__ = _version("rolljax")

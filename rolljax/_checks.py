@@ -22,6 +22,7 @@ from __future__ import annotations
 from typing import Any, Callable
 
 import jax
+import jax.core  # jax.core.Tracer (jax's namespace does not export the submodule to type checkers)
 import jax.numpy as jnp
 import numpy as np
 
@@ -157,7 +158,7 @@ def call_cached(jitted: Callable, static_argnums: tuple[int, ...], *args: Any) -
     try:
         hash(tuple(args[i] for i in static_argnums))
     except TypeError:
-        impl = jitted.__wrapped__
+        impl = jitted.__wrapped__  # pyright: ignore[reportFunctionMemberAccess]  # jax.jit sets it (functools.wraps)
         traced = [a for i, a in enumerate(args) if i not in static_argnums]
 
         def run(*values: Any) -> Any:

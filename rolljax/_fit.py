@@ -45,7 +45,19 @@ Array = jax.Array
 PyTree = Any
 
 
-class FitResult(NamedTuple):
+class _FitResultFields(NamedTuple):
+    # the fields of :class:`FitResult` (documented there); its constants are in the subclass, as a
+    # NamedTuple body may hold fields only (mypy counts anything else as fields)
+
+    params: PyTree
+    losses: Array
+    steps: int | Array
+    converged: bool | Array
+    grad_norm: float | Array
+    status: int | Array
+
+
+class FitResult(_FitResultFields):
     """What :func:`fit` returns.
 
     Eagerly (``params`` and everything ``loss`` closes over are concrete), ``steps`` and ``status``
@@ -69,12 +81,7 @@ class FitResult(NamedTuple):
             transformation; eagerly ``fit`` raises ``FloatingPointError`` instead.
     """
 
-    params: PyTree
-    losses: Array
-    steps: int | Array
-    converged: bool | Array
-    grad_norm: float | Array
-    status: int | Array
+    __slots__ = ()
 
     CONVERGED = CONVERGED
     MAX_STEPS = MAX_STEPS

@@ -38,7 +38,7 @@ _MESSAGE = (
 def warn_if_float32() -> None:
     """Warn once per process if x64 is off."""
     global _warned
-    if not _warned and not jax.config.jax_enable_x64:
+    if not _warned and not jax.config.jax_enable_x64:  # pyright: ignore[reportAttributeAccessIssue]  # set at run time
         _warned = True
         warnings.warn(_MESSAGE, Float32Warning, stacklevel=3)
 

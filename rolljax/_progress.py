@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -10,7 +10,7 @@ import numpy as np
 def progress(out, goal: float = 1e-6, width: int = 30) -> Callable:
     """``fit``'s callback: the orientation error after each step as a bar (log scale, down to ``goal`` rad),
     redrawn in place on a terminal (``out.isatty()``), else one line per step, each step once."""
-    seen = dict(step=-1, first=None)
+    seen: dict[str, Any] = dict(step=-1, first=None)  # the last step shown; the first error (the bar's 0)
 
     def callback(step: int, loss: float, params) -> None:
         error = float(np.sqrt(max(loss, 0.0)))

@@ -11,7 +11,7 @@ import argparse
 import os
 import sys
 import time
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import jax
 import numpy as np
@@ -20,7 +20,8 @@ from . import __version__, examples, plot
 from ._fit import fit
 from ._progress import progress as _progress
 
-_PAPER = dict(disk_radius=1.0, curvature=0.5, cylinder_radius=1.0, v0=0.5, duration=3.0, steps=300, substeps=4)
+_PAPER: dict[str, Any] = dict(disk_radius=1.0, curvature=0.5, cylinder_radius=1.0, v0=0.5, duration=3.0, steps=300,
+                              substeps=4)
 _CHECK_STEPS = 400  # roll_along steps (2 substeps each) of the design check's partner curve
 _DESIGN = """A ball of radius 1 rolls without spin (kg' = kg) around a closed loop on the plane z = 0 and must come
 back turned by 90 degrees about the vertical. The loop is a Bezier path of degree 7 from the origin back
@@ -90,7 +91,7 @@ def _paper(args, out) -> examples.PaperExamples:
     return ex
 
 
-def _write_figure(out, directory: str, name: str, draw: Callable[[str], None]) -> str | None:
+def _write_figure(out, directory: str, name: str, draw: Callable[[str], object]) -> str | None:
     """``draw(path)`` into ``directory/name`` with matplotlib's Agg backend; the path (None without matplotlib)."""
     try:
         import matplotlib
@@ -157,7 +158,7 @@ def run(argv: Sequence[str], out=None):
     """``rolljax <command> [options]`` printing to ``out`` (default stdout); returns what ``_paper``/``_design`` do."""
     out, start = out or sys.stdout, time.perf_counter()
     args = _parser().parse_args(argv)
-    if not jax.config.jax_enable_x64:
+    if not jax.config.jax_enable_x64:  # pyright: ignore[reportAttributeAccessIssue]  # set at run time
         print("note: float64 is off (jax_enable_x64): the agreement and accuracy shown are float32's.", file=out)
     result = args.run(args, out)
     print(f"Done in {time.perf_counter() - start:.1f} s.", file=out)
@@ -170,8 +171,9 @@ def _own_process(no_cache: bool) -> None:
     if "xla_cpu_use_fusion_emitters" not in (flags := os.environ.get("XLA_FLAGS", "")):
         os.environ["XLA_FLAGS"] = f"{flags} --xla_cpu_use_fusion_emitters=false".strip()
     cache = os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "rolljax", "jax")
+    given = jax.config.jax_compilation_cache_dir  # pyright: ignore[reportAttributeAccessIssue]  # set at run time
     for key, value in (("enable_x64", True), ("enable_compilation_cache", not no_cache),
-                       ("compilation_cache_dir", jax.config.jax_compilation_cache_dir or cache),
+                       ("compilation_cache_dir", given or cache),
                        ("persistent_cache_min_compile_time_secs", 0.0)):
         jax.config.update("jax_" + key, value)
 

@@ -117,7 +117,8 @@ class DiskClosedForm(NamedTuple):
     center_velocity: Array  # (21): sigma e1
 
 
-def disk_on_plane_closed_form(radius: float, curvature: float, s: Array, sigma: Array = 1.0) -> DiskClosedForm:
+def disk_on_plane_closed_form(radius: float | Array, curvature: float | Array, s: Array,
+                              sigma: float | Array = 1.0) -> DiskClosedForm:
     """Closed forms of Sec. V-A at arc length ``s``: the frame, omega (corrected and as printed in (20)).
 
     Args:
@@ -221,7 +222,8 @@ class VivianiClosedForm(NamedTuple):
         return self.omega_contact
 
 
-def viviani_paraboloid_closed_form(radius: float, v0: float, theta: Array, u: Array) -> VivianiClosedForm:
+def viviani_paraboloid_closed_form(radius: float | Array, v0: float | Array, theta: Array,
+                                   u: Array) -> VivianiClosedForm:
     """The paper's closed forms (26), (29), (31), (34), (35) for :func:`viviani_paraboloid`.
 
     Args:
@@ -536,7 +538,7 @@ class PlateBall(NamedTuple):
     radius: float | Array
 
 
-def _enclosed_area(path: Callable[[Array], Array], times: Array, radius: Array, nodes: int = 8) -> float:
+def _enclosed_area(path: Callable[[Array], Array], times: Array, radius: float | Array, nodes: int = 8) -> float:
     r"""The area a closed path ``path(t) = (u, v)`` in :func:`rolljax.surfaces.sphere`'s chart encloses.
 
     Green's theorem, :math:`r^2\iint \sin u\,du\,dv = \pm r^2\oint \cos u\,dv`, for a loop that
@@ -647,6 +649,7 @@ def plate_ball(turn: float | Array = 0.5 * np.pi, radius: float | Array = 1.0, s
         path = loop(interior)
         along = roll_along(plane, path, ball, uv0, angle0, 1.0, check_steps, substeps=2)
         partner = partner_curve(plane, path, ball, along)
+        assert partner.path is not None  # partner_curve sets it: the interpolant of B's path
         fixed = curve_on_surface(plane, path)
         contact = Contact(fixed, partner)
         traj = roll(contact, jnp.zeros(2), lambda t: _speed(fixed, t), 1.0, 4 * check_steps)

@@ -21,7 +21,7 @@ Example:
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import jax
 import jax.numpy as jnp
@@ -307,5 +307,9 @@ def net_rotation(trajectory, target: Array) -> Array:
     return orientation_error(rotation[-1] @ rotation[0].T, target)
 
 
-# Old names, for one release (CHANGELOG.md): each access warns with a rolljax.DeprecatedNameWarning.
-__getattr__ = module_getattr("rolljax.losses", {"length": ("rolljax.arc_length", lambda: arc_length)})
+# Old names, for one release (CHANGELOG.md): each access warns with a rolljax.DeprecatedNameWarning.  Type
+# checkers see them as the new functions, and not the module __getattr__ (which would let any misspelt name pass).
+if TYPE_CHECKING:
+    length = arc_length
+else:
+    __getattr__ = module_getattr("rolljax.losses", {"length": ("rolljax.arc_length", lambda: arc_length)})

@@ -135,11 +135,10 @@ def animate(path: str, trajectory, fixed_surface: Callable, fixed_range, moving_
 
     idx = np.arange(0, len(np.asarray(trajectory.time)), every)
     fig, ax = figure_3d(figsize)
-    states = None if contact is None else np.asarray(trajectory.state)
     trace = None
     if contact is not None:
         fixed_point = jax.jit(jax.vmap(lambda t: frame_and_invariants(contact.fixed, t)[0].point))
-        trace = np.asarray(fixed_point(jnp.asarray(states[:, 0])))
+        trace = np.asarray(fixed_point(jnp.asarray(np.asarray(trajectory.state)[:, 0])))
 
     def draw(k):
         ax.cla()

@@ -2,7 +2,7 @@
 
 It calls rolljax's public API the way README.md and docs/*.md do, and states with
 ``assert_type`` what a type checker must infer for the key results.  tests/test_typing.py runs
-mypy on this file and requires no error: a wrong annotation in a public signature (a parameter
+basedpyright on this file and requires no error: a wrong annotation in a public signature (a parameter
 that refuses what the README passes, a return type that is not the documented one) fails it.
 Everything sits inside functions, so importing the module (pytest's doctest collection does)
 runs nothing.
@@ -10,7 +10,7 @@ runs nothing.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import jax
 import jax.numpy as jnp
@@ -99,9 +99,11 @@ def forward() -> None:
                               angle=jnp.asarray(jnp.pi / 2))
     traj = rolljax.roll_forward(surfaces.plane(), surfaces.sphere(1.0), c0,
                                 omega=lambda t: jnp.array([0.0, 1.0, 0.0]), duration=1.0, steps=100)
-    assert_type(traj, rolljax.ForwardTrajectory | rolljax.Motion)
-    assert isinstance(traj, rolljax.ForwardTrajectory)  # a ContactPoint on two charts gives a ForwardTrajectory
+    assert_type(traj, rolljax.ForwardTrajectory)  # a ContactPoint on two charts gives a ForwardTrajectory
     assert_type(traj.uv_fixed, jax.Array)
+    assert_type(traj.point_fixed, jax.Array)  # every drive fills the common fields
+    assert_type(traj.normal[-1] @ traj.direction[-1], jax.Array)
+    assert_type(traj.steps_accepted, jax.Array | None)  # None from a VectorField's trajectory
     assert_type(rolljax.qpos(traj), jax.Array)  # docs/interop.md: MuJoCo's free-joint coordinates
     assert_type(traj.save("ball.npz"), None)
     pose = traj.rotation, traj.translation, traj.speed, traj.direction, traj.rcond
@@ -115,3 +117,56 @@ def forward() -> None:
     del pose, partner
     ball = surfaces.implicit_sphere(0.4)
     assert_type(ball, rolljax.ImplicitSurface)
+    assert_type(rolljax.partner_curve(surfaces.plane(), paths.circle([0.0, 0.0], 2.0, rate=0.5), surfaces.sphere(1.0),
+                                      along), rolljax.Curve)
+
+
+def which_trajectory(any_surface: rolljax.ImplicitSurface | Callable[[jax.Array], jax.Array]) -> None:
+    """roll_forward and roll_along give a Motion for chart-free starts or level sets, else a ForwardTrajectory."""
+    plane, ball, omega = surfaces.plane(), surfaces.sphere(1.0), jnp.array([0.0, 1.0, 0.0])
+    c0 = rolljax.ContactPoint(jnp.zeros(2), jnp.array([jnp.pi / 2, 0.0]), jnp.asarray(jnp.pi / 2))
+    ambient = rolljax.AmbientContact(jnp.zeros(3), jnp.array([0.0, 0.0, -1.0]), jnp.eye(3))
+    level = surfaces.implicit_sphere(1.0)
+    assert_type(rolljax.roll_forward(plane, ball, c0, omega, 1.0, 10), rolljax.ForwardTrajectory)
+    assert_type(rolljax.roll_forward(plane, ball, ambient, omega, 1.0, 10), rolljax.Motion)
+    assert_type(rolljax.roll_forward(plane, level, c0, omega, 1.0, 10), rolljax.Motion)
+    assert_type(rolljax.roll_forward(surfaces.implicit_plane(), ball, ambient, omega, 1.0, 10), rolljax.Motion)
+    assert_type(rolljax.roll_forward(any_surface, ball, c0, omega, 1.0, 10), rolljax.ForwardTrajectory | rolljax.Motion)
+    line = paths.line([0.0, 0.0], [1.0, 0.0])
+    assert_type(rolljax.roll_along(plane, line, ball, c0.uv_moving, jnp.pi / 2, 1.0, 10), rolljax.ForwardTrajectory)
+    assert_type(rolljax.roll_along(plane, line, level, jnp.zeros(3), jnp.pi / 2, 1.0, 10), rolljax.Motion)
+    # an array angle0 may be a rotation (3, 3), which runs the chart-free form
+    assert_type(rolljax.roll_along(plane, line, ball, c0.uv_moving, jnp.eye(3), 1.0, 10),
+                rolljax.ForwardTrajectory | rolljax.Motion)
+    motion = rolljax.roll_forward(plane, ball, ambient, omega, 1.0, 10)
+    assert_type(motion.coordinates_moving, jax.Array)
+    assert_type(rolljax.qpos(motion), jax.Array)
+
+
+def files_and_curves() -> None:
+    """docs/interop.md: a saved trajectory read back, and a trajectory's contact curves."""
+    traj = rolljax.roll(examples.disk_on_plane(1.0, 0.5), jnp.zeros(2), 1.0, 2.0, 20)
+    traj.save("disk.npz")
+    back = rolljax.load("disk.npz")
+    assert_type(back, rolljax.Trajectory | rolljax.ForwardTrajectory | rolljax.Motion)
+    assert_type(back.rotation, jax.Array)  # a field every trajectory type has
+    assert_type(back.quaternion, jax.Array)
+    if isinstance(back, rolljax.Trajectory):
+        assert_type(back.state, jax.Array)
+    fixed, moving = rolljax.contact_curves(surfaces.plane(), surfaces.sphere(1.0), back)
+    assert_type(fixed, rolljax.Curve)
+    assert_type(rolljax.invariants(moving, 0.5), rolljax.Invariants)
+
+
+def vector_fields() -> None:
+    """docs/diffrax.md: each drive's state ODE, with the way back to its trajectory type."""
+    field = rolljax.roll_vector_field(examples.disk_on_plane(1.0, 0.5), 1.0)
+    assert_type(field, rolljax.VectorField[rolljax.Trajectory])
+    ts = jnp.linspace(0.0, 1.0, 5)
+    traj = field.trajectory(ts, jnp.zeros((5, 2)))
+    assert_type(traj, rolljax.Trajectory)
+    assert_type(traj.sigma, jax.Array)
+    forward = rolljax.roll_forward_vector_field(surfaces.plane(), surfaces.sphere(1.0), jnp.array([0.0, 1.0, 0.0]))
+    assert_type(forward, rolljax.VectorField[rolljax.ForwardTrajectory | rolljax.Motion])
+    along = rolljax.roll_along_vector_field(surfaces.plane(), paths.line([0.0, 0.0], [1.0, 0.0]), surfaces.sphere(1.0))
+    assert_type(along.trajectory, Callable[..., rolljax.ForwardTrajectory | rolljax.Motion])

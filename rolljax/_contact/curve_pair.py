@@ -126,7 +126,7 @@ def _as_sigma(sigma: float | Array) -> Array:
     return _checks.as_float_scalar(sigma, "sigma")
 
 
-def kinematics_unchecked(contact: Contact, state: Array, sigma: Array) -> Kinematics:
+def kinematics_unchecked(contact: Contact, state: Array, sigma: float | Array) -> Kinematics:
     """:func:`kinematics` without argument or value checks: the batched kernel.
 
     Vectors stay as component tuples until the outputs are stacked, so that under

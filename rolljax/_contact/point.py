@@ -30,7 +30,7 @@ cup of its own radius).
 from __future__ import annotations
 
 import functools
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -190,7 +190,7 @@ def _check_charts(fixed_surface: Surface, moving_surface: Surface, name: str) ->
             )
 
 
-def _as_contact_point(contact: ContactPoint, name: str = "contact0") -> ContactPoint:
+def _as_contact_point(contact: Any, name: str = "contact0") -> ContactPoint:
     if isinstance(contact, AmbientContact) or not isinstance(contact, tuple) or len(contact) != 3:
         raise TypeError(
             f"`{name}` must be a rolljax.ContactPoint(uv_fixed, uv_moving, angle), got {type(contact).__name__}."
@@ -202,7 +202,7 @@ def _as_contact_point(contact: ContactPoint, name: str = "contact0") -> ContactP
     return ContactPoint(uv_a.astype(dtype), uv_b.astype(dtype), angle.astype(dtype))
 
 
-def _as_ambient_contact(contact: AmbientContact, fixed_surface: Surface, moving_surface: Surface,
+def _as_ambient_contact(contact: Any, fixed_surface: Surface, moving_surface: Surface,
                         name: str = "contact0") -> AmbientContact:
     if not isinstance(contact, AmbientContact):
         raise TypeError(
@@ -216,7 +216,7 @@ def _as_ambient_contact(contact: AmbientContact, fixed_surface: Surface, moving_
     return AmbientContact(a.astype(dtype), b.astype(dtype), r.astype(dtype))
 
 
-def _chart_message(name: str, uv: Array, where: str = "") -> str:
+def _chart_message(name: str, uv: Array | np.ndarray, where: str = "") -> str:
     return (
         f"`{name}` is singular at uv = {np.asarray(uv)}{where}: S_u x S_v vanishes (a singular point of the "
         "parameterization, such as the pole of a sphere's latitude-longitude chart), so its normal and "
@@ -226,9 +226,9 @@ def _chart_message(name: str, uv: Array, where: str = "") -> str:
 
 
 def _singular_message(rel: RelativeCurvature, where: str) -> str:
-    lo, hi = (float(x) for x in _eigs(np.asarray(rel.matrix)))
-    fa = [float(x) for x in _eigs(np.asarray(rel.fixed))]
-    fb = [float(x) for x in _eigs(np.asarray(rel.moving))]
+    lo, hi = (float(x) for x in _eigs(jnp.asarray(rel.matrix)))
+    fa = [float(x) for x in _eigs(jnp.asarray(rel.fixed))]
+    fb = [float(x) for x in _eigs(jnp.asarray(rel.moving))]
     return (
         f"the relative curvature S_B - S_A is singular {where} (eigenvalues {lo:.3g} and {hi:.3g}; "
         f"principal curvatures of A {fa[0]:.3g}, {fa[1]:.3g} and of B {fb[0]:.3g}, {fb[1]:.3g}; "

@@ -88,6 +88,7 @@ from __future__ import annotations
 
 import functools
 import math
+import operator
 from typing import Any, Callable, NamedTuple
 
 import jax
@@ -225,7 +226,7 @@ def _motion_jacfwd(contact: Contact, state: Array, sigma: Callable, order: int) 
     fact = _factorials(order + 1, dtype)
 
     def polynomial(t: Array) -> Array:  # the state's Taylor polynomial: exact derivatives at 0
-        return sum(ys[k] * (t**k / fact[k]) for k in range(order + 1))
+        return functools.reduce(operator.add, [ys[k] * (t**k / fact[k]) for k in range(order + 1)])
 
     pose = _pose(contact, sigma)
     levels = _all_derivatives(lambda t: pose(t, polynomial(t)), order)(jnp.zeros((), dtype))
@@ -304,8 +305,8 @@ def motion_derivatives(contact: Contact, state: Array, sigma: Sigma, order: int,
     state = _checks.as_state(state)
     order = _check_order(order)
     method = _check_method(method)
-    sigma, sigma_value = _checks.split_time_function(sigma, "sigma", (), state.dtype)
-    result = _checks.call_cached(_derivatives, (0, 1, 4, 5), contact, sigma, state, sigma_value, order, method)
+    sigma_fn, sigma_value = _checks.split_time_function(sigma, "sigma", (), state.dtype)
+    result = _checks.call_cached(_derivatives, (0, 1, 4, 5), contact, sigma_fn, state, sigma_value, order, method)
     if _checks.is_concrete(result):
         leaves = [np.asarray(x) for x in result]
         if not all(np.all(np.isfinite(x)) for x in leaves):

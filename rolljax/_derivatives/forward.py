@@ -43,6 +43,7 @@ compile time grow exponentially with ``order``.
 from __future__ import annotations
 
 import functools
+import operator
 from typing import Any, Callable, NamedTuple
 
 import jax
@@ -180,7 +181,7 @@ def _jacfwd(drive: _Drive, order: int) -> tuple[Array, tuple]:
     fact = np.array([float(np.prod(np.arange(1, k + 1))) for k in range(order + 1)], dtype=np.dtype(dtype))
 
     def polynomial(coefficients: tuple) -> Callable[[Array], Array]:
-        return lambda t: sum(c * (t**j / fact[j]) for j, c in enumerate(coefficients))
+        return lambda t: functools.reduce(operator.add, [c * (t**j / fact[j]) for j, c in enumerate(coefficients)])
 
     t0 = jnp.zeros((), dtype)
     ys = [y0]
@@ -202,7 +203,7 @@ def _derivatives(fixed_surface: Surface, moving_surface: Surface, omega_fn: Call
                  slip_value: Array) -> ForwardDerivatives:
     omega = time_function(omega_fn if omega_fn is not None else omega_value, "omega", (3,))
     slip = time_function(slip_fn if slip_fn is not None else slip_value, "slip", (3,))
-    if chart_form:
+    if isinstance(c0, ContactPoint):  # exactly when chart_form
         drive = _chart_drive(fixed_surface, moving_surface, oa, ob, omega, slip, in_fixed, c0)
     else:
         drive = _ambient_drive(fixed_surface, moving_surface, oa, ob, omega, slip, in_fixed, c0)
@@ -304,7 +305,7 @@ def forward_derivatives(fixed_surface: Surface, moving_surface: Surface, contact
         dtype = c0.rotation.dtype
     omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), dtype)
     slip_fn, slip_value = _checks.split_time_function(jnp.zeros(3) if slip is None else slip, "slip", (3,), dtype)
-    if chart_form and _checks.is_concrete(c0):  # fail fast, before compiling the expansion
+    if isinstance(c0, ContactPoint) and _checks.is_concrete(c0):  # the chart form; fail fast, before compiling
         _check_contact0(fixed_surface, moving_surface, c0, oa, ob)
     result = _checks.call_cached(_derivatives, tuple(range(10)), fixed_surface, moving_surface, omega_fn, slip_fn,
                                  oa, ob, omega_coordinates == "fixed", chart_form, order, method, c0, omega_value,

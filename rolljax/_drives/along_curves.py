@@ -98,7 +98,7 @@ def split(tol: Control | None) -> tuple[int | None, tuple | None]:
 
 def joined(max_steps: int | None, tolerances: tuple | None) -> Control | None:
     """The inverse of :func:`split`, inside a jitted body."""
-    return None if max_steps is None else Control(tolerances[0], tolerances[1], max_steps)
+    return None if max_steps is None or tolerances is None else Control(tolerances[0], tolerances[1], max_steps)
 
 
 def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array, steps: int,
@@ -149,9 +149,9 @@ def roll(contact: Contact, state0: Array, sigma: Sigma, duration: float | Array,
     _checks.static_int(steps, "steps")
     _checks.static_int(substeps, "substeps")
     _checks.check_real_scalar(duration, "duration")
-    sigma, sigma_value = _checks.split_time_function(sigma, "sigma", (), state0.dtype)
+    sigma_fn, sigma_value = _checks.split_time_function(sigma, "sigma", (), state0.dtype)
     max_steps, tolerances = split(control(rtol, atol, max_steps, state0.dtype))
-    traj = _checks.call_cached(_roll, (0, 1, 5, 6, 7), contact, sigma, state0, sigma_value, duration, int(steps),
+    traj = _checks.call_cached(_roll, (0, 1, 5, 6, 7), contact, sigma_fn, state0, sigma_value, duration, int(steps),
                                int(substeps), max_steps, tolerances)
     if _checks.is_concrete(traj):
         if max_steps is not None:
@@ -246,11 +246,11 @@ def rolling_errors(contact: Contact, state0: Array, sigma: Sigma, duration: floa
     _checks.static_int(steps, "steps")
     _checks.static_int(substeps, "substeps")
     _checks.check_real_scalar(duration, "duration")
-    sigma, sigma_value = _checks.split_time_function(sigma, "sigma", (), state0.dtype)
+    sigma_fn, sigma_value = _checks.split_time_function(sigma, "sigma", (), state0.dtype)
     if omega is not None:
         _checks.check_callable(omega, "omega")
     max_steps, tolerances = split(control(rtol, atol, max_steps, state0.dtype))
-    errors = _checks.call_cached(_rolling_errors, (0, 1, 2, 5, 6, 8), contact, omega, sigma, state0, sigma_value,
+    errors = _checks.call_cached(_rolling_errors, (0, 1, 2, 5, 6, 8), contact, omega, sigma_fn, state0, sigma_value,
                                  int(steps), int(substeps), jnp.asarray(duration, state0.dtype), max_steps,
                                  tolerances)
     if max_steps is not None:

@@ -32,6 +32,7 @@ import numpy as np
 from .. import _checks
 from .._contact.point import (
     AmbientContact,
+    ContactPoint,
     RelativeCurvature,
     Surface,
     _ambient_geometry,
@@ -64,7 +65,7 @@ Array = jax.Array
 
 
 class _Out(NamedTuple):
-    rates: tuple[Array, Array, Array]
+    rates: tuple[Array, ...]  # the state's: (x_A, x_B, R) for the forward drive, (x_B, R) along a path
     ga: _Local
     gb: _Local
     omega: Array
@@ -176,12 +177,12 @@ def _check_start(fixed_surface: Surface, moving_surface: Surface, c: AmbientCont
         )
 
 
-def ambient_start(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, oa: int,
+def ambient_start(fixed_surface: Surface, moving_surface: Surface, contact0: ContactPoint | AmbientContact, oa: int,
                   ob: int) -> AmbientContact:
     """``contact0`` checked as the start of a chart-free drive (a two-chart :class:`~rolljax.ContactPoint`
     is turned into an :class:`~rolljax.AmbientContact` by its pose); eagerly, also its values: the points
     on their surfaces, the normals coincident, the relative curvature invertible."""
-    from .._contact.point import ContactPoint, contact_pose
+    from .._contact.point import contact_pose
 
     if isinstance(contact0, ContactPoint):
         rotation, _ = contact_pose(fixed_surface, moving_surface, contact0, fixed_orientation=oa,
@@ -190,17 +191,17 @@ def ambient_start(fixed_surface: Surface, moving_surface: Surface, contact0: Amb
     c0 = _as_ambient_contact(contact0, fixed_surface, moving_surface)
     if _checks.is_concrete(c0):  # fail fast, before compiling anything long
         ga0, gb0, rel0 = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
-    # under an outer jit a constant start still gives traced geometry: nothing to check eagerly then
-    if _checks.is_concrete(c0) and _checks.is_concrete((ga0, gb0, rel0)):
-        _ambient_geometry(fixed_surface, moving_surface, c0, oa, ob, "contact0")  # regular charts
-        _check_start(fixed_surface, moving_surface, c0, ga0, gb0)
-        if bool(_is_singular(rel0)):
-            raise ValueError(_singular_message(rel0, "at the initial contact"))
+        # under an outer jit a constant start still gives traced geometry: nothing to check eagerly then
+        if _checks.is_concrete((ga0, gb0, rel0)):
+            _ambient_geometry(fixed_surface, moving_surface, c0, oa, ob, "contact0")  # regular charts
+            _check_start(fixed_surface, moving_surface, c0, ga0, gb0)
+            if bool(_is_singular(rel0)):
+                raise ValueError(_singular_message(rel0, "at the initial contact"))
     return c0
 
 
-def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, omega, duration,
-                 steps: int, *, fixed_orientation: int = 1, moving_orientation: int = -1,
+def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: ContactPoint | AmbientContact, omega,
+                 duration, steps: int, *, fixed_orientation: int = 1, moving_orientation: int = -1,
                  omega_coordinates: str = "fixed", substeps: int = 1, slip=None, rtol=None, atol=None,
                  max_steps: int | None = None) -> Motion:
     r"""Roll (and slide) B on A under a given :math:`\omega(t)`, in ambient coordinates (no chart frame).
@@ -326,7 +327,8 @@ def along_rates(ga: _Local, gb: _Local, rotation: Array, velocity: Array, spin: 
 
     Eq. (16) read through (V): :math:`\omega = n\times\big((S_B - S_A)\,v\big) + \omega_z n`; nothing is
     inverted, so a singular relative curvature (a line contact) is allowed.  B's contact moves with
-    :math:`R^\top v` and :math:`\dot R = [\omega]_\times R`.  ``rates[0]`` is zero (A's point is given).
+    :math:`R^\top v` and :math:`\dot R = [\omega]_\times R`.  ``rates`` are B's two, ``(d x_B, d R)`` (A's point is
+    given).
     """
     q = _frame_rotation(ga, gb, rotation)
     rel = _relative_q(ga, gb, q)
@@ -340,7 +342,8 @@ def along_rates(ga: _Local, gb: _Local, rotation: Array, velocity: Array, spin: 
 
 
 def roll_along_ambient(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
-                       point_moving0: Array, rotation0: Array, duration, steps: int, *, spin=0.0,
+                       point_moving0: Array, rotation0: float | Array, duration, steps: int, *,
+                       spin: float | Array | Callable[[Array], Array] = 0.0,
                        fixed_orientation: int = 1, moving_orientation: int = -1, substeps: int = 1,
                        rtol=None, atol=None, max_steps: int | None = None) -> Motion:
     """The chart-free form of :func:`rolljax.roll_along` (which calls it when a body is a level set).
@@ -410,7 +413,8 @@ def _roll_along_ambient(fixed_surface: Surface, fixed_path: Callable, moving_sur
     return _motion(times, rotation, out, ok, xa, xb, stats)
 
 
-def _motion(times: Array, rotation: Array, out: _Out, ok: Array, xa: Array, xb: Array, stats: tuple = ()) -> Motion:
+def _motion(times: Array, rotation: Array, out: _Out, ok: Array | None, xa: Array, xb: Array,
+            stats: tuple = ()) -> Motion:
     ga, gb = out.ga, out.gb
     speed = norm(out.velocity)
     moving = speed > 0

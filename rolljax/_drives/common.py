@@ -96,7 +96,7 @@ def time_function(value: object, name: str, shape: tuple[int, ...]) -> Callable[
     return lambda t: arr.astype(t.dtype) + jnp.zeros(shape, t.dtype)
 
 
-def raise_if_chart_singular(time: Array, regular: Array, normal: Array, rotation: Array, fixed: Array,
+def raise_if_chart_singular(time: Array, regular: Array | np.ndarray, normal: Array, rotation: Array, fixed: Array,
                             moving: Array, surfaces: tuple, orientations: tuple[int, int]) -> None:
     """Eager: raise naming the chart (A's or B's) that became singular at the first irregular sample.
 

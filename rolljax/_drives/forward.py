@@ -43,7 +43,7 @@ they jit, vmap and differentiate in forward and reverse mode.
 from __future__ import annotations
 
 import functools
-from typing import Callable, NamedTuple, Union
+from typing import Callable, NamedTuple, Union, overload
 
 import jax
 import jax.numpy as jnp
@@ -67,7 +67,7 @@ from .._contact.point import (
     _rot2,
     _singular_message,
 )
-from .._geometry.surface import is_implicit
+from .._geometry.surface import Chart, ImplicitSurface, is_implicit
 from .._geometry.vector import norm
 from .._integrator.adaptive import control, raise_if_unfinished
 from .._integrator.fixed_step import solve
@@ -145,7 +145,7 @@ def _stage_ok(first: tuple, out: tuple) -> Array:
     return stage_ok(first[1:], out[1:])
 
 
-def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates, steps_ok: Array,
+def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates, steps_ok: Array | None,
                 stats: tuple = ()) -> ForwardTrajectory:
     rotation, translation = jax.vmap(_pose)(ga, gb, ys[:, 4])
     speed = norm(rates.velocity)
@@ -169,6 +169,46 @@ def _first_bad_sample(traj: ForwardTrajectory) -> int | None:
 
 
 # ----------------------------------------------------------------------------- public API
+
+
+@overload
+def roll_forward(fixed_surface: Chart, moving_surface: Chart, contact0: ContactPoint,
+                 omega: Omega, duration: float | Array, steps: int, *, fixed_orientation: int = 1,
+                 moving_orientation: int = -1, omega_coordinates: str = "fixed", substeps: int = 1,
+                 slip: Omega | None = None, rtol: float | Array | None = None, atol: float | Array | None = None,
+                 max_steps: int | None = None) -> ForwardTrajectory: ...
+
+
+@overload
+def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact,
+                 omega: Omega, duration: float | Array, steps: int, *, fixed_orientation: int = 1,
+                 moving_orientation: int = -1, omega_coordinates: str = "fixed", substeps: int = 1,
+                 slip: Omega | None = None, rtol: float | Array | None = None, atol: float | Array | None = None,
+                 max_steps: int | None = None) -> Motion: ...
+
+
+@overload
+def roll_forward(fixed_surface: ImplicitSurface, moving_surface: Surface, contact0: ContactPoint | AmbientContact,
+                 omega: Omega, duration: float | Array, steps: int, *, fixed_orientation: int = 1,
+                 moving_orientation: int = -1, omega_coordinates: str = "fixed", substeps: int = 1,
+                 slip: Omega | None = None, rtol: float | Array | None = None, atol: float | Array | None = None,
+                 max_steps: int | None = None) -> Motion: ...
+
+
+@overload
+def roll_forward(fixed_surface: Surface, moving_surface: ImplicitSurface, contact0: ContactPoint | AmbientContact,
+                 omega: Omega, duration: float | Array, steps: int, *, fixed_orientation: int = 1,
+                 moving_orientation: int = -1, omega_coordinates: str = "fixed", substeps: int = 1,
+                 slip: Omega | None = None, rtol: float | Array | None = None, atol: float | Array | None = None,
+                 max_steps: int | None = None) -> Motion: ...
+
+
+@overload
+def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: ContactPoint | AmbientContact,
+                 omega: Omega, duration: float | Array, steps: int, *, fixed_orientation: int = 1,
+                 moving_orientation: int = -1, omega_coordinates: str = "fixed", substeps: int = 1,
+                 slip: Omega | None = None, rtol: float | Array | None = None, atol: float | Array | None = None,
+                 max_steps: int | None = None) -> ForwardTrajectory | Motion: ...
 
 
 def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: ContactPoint | AmbientContact,
@@ -389,11 +429,43 @@ def _along_problem(fixed_surface: Surface, fixed_path: Callable[[Array], Array],
     return oa, ob, path, evaluate
 
 
+@overload
+def roll_along(fixed_surface: Chart, fixed_path: Callable[[Array], Array], moving_surface: Chart,
+               uv_moving0: Array, angle0: float, duration: float | Array, steps: int, *, spin: Spin = 0.0,
+               fixed_orientation: int = 1, moving_orientation: int = -1, substeps: int = 1,
+               rtol: float | Array | None = None, atol: float | Array | None = None,
+               max_steps: int | None = None) -> ForwardTrajectory: ...
+
+
+@overload
+def roll_along(fixed_surface: ImplicitSurface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
+               uv_moving0: Array, angle0: float | Array, duration: float | Array, steps: int, *, spin: Spin = 0.0,
+               fixed_orientation: int = 1, moving_orientation: int = -1, substeps: int = 1,
+               rtol: float | Array | None = None, atol: float | Array | None = None,
+               max_steps: int | None = None) -> Motion: ...
+
+
+@overload
+def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: ImplicitSurface,
+               uv_moving0: Array, angle0: float | Array, duration: float | Array, steps: int, *, spin: Spin = 0.0,
+               fixed_orientation: int = 1, moving_orientation: int = -1, substeps: int = 1,
+               rtol: float | Array | None = None, atol: float | Array | None = None,
+               max_steps: int | None = None) -> Motion: ...
+
+
+@overload
 def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
                uv_moving0: Array, angle0: float | Array, duration: float | Array, steps: int, *, spin: Spin = 0.0,
                fixed_orientation: int = 1, moving_orientation: int = -1, substeps: int = 1,
                rtol: float | Array | None = None, atol: float | Array | None = None,
-               max_steps: int | None = None) -> ForwardTrajectory:
+               max_steps: int | None = None) -> ForwardTrajectory | Motion: ...
+
+
+def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
+               uv_moving0: Array, angle0: float | Array, duration: float | Array, steps: int, *, spin: Spin = 0.0,
+               fixed_orientation: int = 1, moving_orientation: int = -1, substeps: int = 1,
+               rtol: float | Array | None = None, atol: float | Array | None = None,
+               max_steps: int | None = None) -> ForwardTrajectory | Motion:
     r"""Roll B along a given path on A with a prescribed spin; B's partner path follows.
 
     The contact moves on A along ``fixed_path(t)`` (``t`` is time).  No slip
@@ -436,10 +508,11 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
             fixed RK4 steps); as for :func:`rolljax.roll`.
 
     Returns:
-        A :class:`ForwardTrajectory`: ``uv_moving`` is B's partner path (its rates
+        A :class:`ForwardTrajectory` (two charts and an angle): ``uv_moving`` is B's partner path (its rates
         ``uv_moving_rate`` give a cubic Hermite interpolant; :func:`rolljax.partner_curve`
         makes it a smooth curve whose curvature is accurate too), ``uv_fixed`` the given
-        path sampled, ``omega`` the angular velocity the motion needs.
+        path sampled, ``omega`` the angular velocity the motion needs; or a
+        :class:`~rolljax.Motion` (the chart-free form).
 
     Raises:
         ValueError: on wrong shapes; in eager calls also at a singular chart or

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from typing import Any, Callable, NamedTuple
+from typing import Any, Callable, Generic, TypeVar, cast
 
 import jax
 import jax.numpy as jnp
@@ -50,11 +50,12 @@ import jax.numpy as jnp
 from .. import _checks
 from .._contact.curve_pair import Contact, as_contact, kinematics_unchecked
 from .._contact.point import AmbientContact, ContactPoint, Surface, _check_surfaces
-from .._geometry.surface import coordinate_size, is_implicit
+from .._geometry.surface import LocalGeometry, coordinate_size, is_implicit
+from .._trajectories.types import ForwardTrajectory, Motion
 from .along_curves import Trajectory, state_rates
-from .ambient import _motion, _projector, along_evaluate, along_put_back, ambient_evaluate, path_on_fixed
+from .ambient import _motion, _Out, _projector, along_evaluate, along_put_back, ambient_evaluate, path_on_fixed
 from .common import OMEGA_COORDINATES, continuity
-from .forward import _along_problem, _trajectory, forward_evaluate
+from .forward import _along_problem, _Rates, _trajectory, forward_evaluate
 
 Array = jax.Array
 PyTree = Any
@@ -64,8 +65,11 @@ _ARGS = "args"  # marks an input read from ``args``
 _tree = jax.tree_util
 
 
+_T = TypeVar("_T", bound="Trajectory | ForwardTrajectory | Motion")  # what the field's trajectory gives
+
+
 @dataclasses.dataclass(frozen=True)
-class VectorField:
+class VectorField(Generic[_T]):
     """A drive's state ODE, ``dy/dt = rates(t, y, args)``, with the way back to its trajectory.
 
     Calling the field is calling ``rates``: ``diffrax.ODETerm(field)`` takes it as it is, and so do
@@ -79,14 +83,15 @@ class VectorField:
         trajectory: ``trajectory(ts, ys, args=None)``: the drive's trajectory (``Trajectory``,
             ``ForwardTrajectory`` or ``Motion``) at times ``ts`` ``(n,)`` from states ``ys`` with a
             leading axis ``n`` (diffrax's ``sol.ts``, ``sol.ys``).  Chart-free states are projected
-            first.  ``regular`` compares consecutive samples only (no solver stages are seen).
+            first.  ``regular`` compares consecutive samples only (no solver stages are seen), and
+            the integrator's fields (``steps_accepted``, ``steps_rejected``, ``error_estimate``) are None.
         project: ``project(t, y, args=None)``: ``y`` put back on its constraint set (the drive's
             projection after each step: points onto their surfaces, ``R`` onto SO(3) with
             ``R n_B = n_A``); the identity for ``roll`` and for chart states.
     """
 
     rates: Callable[[Array, PyTree, PyTree], PyTree]
-    trajectory: Callable[..., NamedTuple]
+    trajectory: Callable[..., _T]
     project: Callable[..., PyTree]
 
     def __call__(self, t: Array, y: PyTree, args: PyTree = None) -> PyTree:
@@ -170,7 +175,7 @@ def _roll_trajectory(contact: Contact, sigma: Any, ts: Array, ys: Array, args: P
                       direction=fa.e1)
 
 
-def roll_vector_field(contact: Contact, sigma: Any = None) -> VectorField:
+def roll_vector_field(contact: Contact, sigma: Any = None) -> VectorField[Trajectory]:
     r"""The state ODE of :func:`rolljax.roll` as a vector field ``f(t, y, args)`` (diffrax's form).
 
     .. math:: \frac{dy}{dt} = \sigma(t)\,\big[1/|L_t(t_A)|,\ 1/|L'_t(t_B)|\big],\qquad y = [t_A, t_B],
@@ -279,10 +284,10 @@ def _forward_trajectory(fixed_surface, moving_surface, omega, slip, oa, ob, in_f
     ys = jax.vmap(lambda y: _forward_project(fixed_surface, moving_surface, oa, ob, y))(ys)
     _, out = jax.vmap(lambda t, y: _forward_evaluate(fixed_surface, moving_surface, omega, slip, oa, ob, in_fixed,
                                                      t, y, args, constants))(ts, ys)
-    if isinstance(ys, ContactPoint):
-        rates, ga, gb = out
+    if isinstance(ys, ContactPoint):  # then out is forward_evaluate's, else ambient_evaluate's
+        rates, ga, gb = cast("tuple[_Rates, LocalGeometry, LocalGeometry]", out)
         return _trajectory(ts, jax.vmap(_chart_state)(ys), ga, gb, rates, None)
-    return _motion(ts, ys.rotation, out, None, ys.point_fixed, ys.point_moving)
+    return _motion(ts, ys.rotation, cast(_Out, out), None, ys.point_fixed, ys.point_moving)
 
 
 def _check_stabilization(stabilization: Any) -> Array | None:
@@ -298,7 +303,8 @@ def _check_stabilization(stabilization: Any) -> Array | None:
 
 def roll_forward_vector_field(fixed_surface: Surface, moving_surface: Surface, omega: Any = None, *,
                               slip: Any = (0.0, 0.0, 0.0), fixed_orientation: int = 1, moving_orientation: int = -1,
-                              omega_coordinates: str = "fixed", stabilization: float = 0.0) -> VectorField:
+                              omega_coordinates: str = "fixed",
+                              stabilization: float = 0.0) -> VectorField[ForwardTrajectory | Motion]:
     r"""The contact equations of :func:`rolljax.roll_forward` as a vector field ``f(t, y, args)``.
 
     On two charts, ``y`` is a :class:`~rolljax.ContactPoint` and
@@ -356,7 +362,7 @@ def roll_forward_vector_field(fixed_surface: Surface, moving_surface: Surface, o
         return _checks.call_cached(_forward_rates_jit, tuple(range(7)), *static, jnp.asarray(t, dtype), y, args,
                                    (omega_c, slip_c), None if lam is None else lam.astype(dtype))
 
-    def trajectory(ts: Array, ys: Any, args: PyTree = None) -> NamedTuple:
+    def trajectory(ts: Array, ys: Any, args: PyTree = None) -> ForwardTrajectory | Motion:
         ts = _check_samples(ts, ys)
         jax.eval_shape(lambda y: _check_state(y, fixed_surface, moving_surface), _tree.tree_map(lambda a: a[0], ys))
         return _checks.call_cached(_forward_trajectory, tuple(range(7)), *static, ts, ys, args, (omega_c, slip_c))
@@ -417,17 +423,17 @@ def _along_trajectory(fixed_surface, fixed_path, moving_surface, spin, oa, ob, t
     ys = jax.vmap(lambda t, y: _along_project(fixed_surface, fixed_path, moving_surface, oa, ob, t, y))(ts, ys)
     _, out = jax.vmap(lambda t, y: _along_evaluate(fixed_surface, fixed_path, moving_surface, spin, oa, ob, t, y,
                                                    args, constant))(ts, ys)
-    if isinstance(ys, ContactPoint):
-        rates, ga, gb = out
+    if isinstance(ys, ContactPoint):  # then out is _along_problem's, else along_evaluate's
+        rates, ga, gb = cast("tuple[_Rates, LocalGeometry, LocalGeometry]", out)
         uv_fixed = jax.vmap(path_on_fixed(fixed_surface, fixed_path))(ts)
         full = jnp.concatenate([uv_fixed, ys.uv_moving, ys.angle[:, None]], axis=1)
         return _trajectory(ts, full, ga, gb, rates, None)
-    return _motion(ts, ys.rotation, out, None, ys.point_fixed, ys.point_moving)
+    return _motion(ts, ys.rotation, cast(_Out, out), None, ys.point_fixed, ys.point_moving)
 
 
 def roll_along_vector_field(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
                             *, spin: Any = 0.0, fixed_orientation: int = 1, moving_orientation: int = -1,
-                            stabilization: float = 0.0) -> VectorField:
+                            stabilization: float = 0.0) -> VectorField[ForwardTrajectory | Motion]:
     r"""The state ODE of :func:`rolljax.roll_along` as a vector field ``f(t, y, args)``.
 
     The contact moves on A along ``fixed_path(t)``; B's contact moves with :math:`R^\top v` and the
@@ -473,7 +479,7 @@ def roll_along_vector_field(fixed_surface: Surface, fixed_path: Callable[[Array]
         return _checks.call_cached(_along_rates_jit, tuple(range(6)), *static, jnp.asarray(t, dtype), y, args,
                                    spin_c, None if lam is None else lam.astype(dtype))
 
-    def trajectory(ts: Array, ys: Any, args: PyTree = None) -> NamedTuple:
+    def trajectory(ts: Array, ys: Any, args: PyTree = None) -> ForwardTrajectory | Motion:
         ts = _check_samples(ts, ys)
         jax.eval_shape(lambda y: _check_state(y, fixed_surface, moving_surface), _tree.tree_map(lambda a: a[0], ys))
         return _checks.call_cached(_along_trajectory, tuple(range(6)), *static, ts, ys, args, spin_c)

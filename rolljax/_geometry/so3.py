@@ -204,7 +204,7 @@ def log(rotation: Array) -> Array:
     return jnp.where(far[..., None], theta_far[..., None] * axis, near_zero)
 
 
-def rot_z(angle: Array) -> Array:
+def rot_z(angle: float | Array) -> Array:
     r"""The rotation by ``angle`` about the z axis, :math:`\exp(\text{angle}\,[e_z]_\times)`.
 
     Args:

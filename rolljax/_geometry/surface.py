@@ -39,13 +39,16 @@ batched with ``jax.vmap``.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable, NamedTuple, Union
+from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Union
 
 import jax
 import jax.numpy as jnp
 
 from .. import _checks
 from .vector import cross, dot, norm, unit
+
+if TYPE_CHECKING:
+    from typing_extensions import TypeIs  # typing.TypeIs from Python 3.13 on
 
 Array = jax.Array
 Chart = Callable[[Array], Array]
@@ -111,7 +114,7 @@ class LocalGeometry(NamedTuple):
     conditioning: Array
 
 
-def is_implicit(surface: Any) -> bool:
+def is_implicit(surface: Any) -> TypeIs[ImplicitSurface]:
     return isinstance(surface, ImplicitSurface)
 
 

@@ -6,6 +6,8 @@ safe norm here is a ``jnp.where`` ("safe where", as in jaxlie), not a custom rul
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import jax
 import jax.numpy as jnp
 
@@ -66,7 +68,7 @@ def components(v: jax.Array) -> Vec:
     return v[..., 0], v[..., 1], v[..., 2]
 
 
-def stack(c: Vec) -> jax.Array:
+def stack(c: Sequence[jax.Array]) -> jax.Array:
     """Inverse of :func:`components`: a ``(..., 3)`` array."""
     return jnp.stack(c, axis=-1)
 
@@ -83,7 +85,7 @@ def cscale(a: Vec, s: jax.Array) -> Vec:
     return (a[0] * s, a[1] * s, a[2] * s)
 
 
-def cunit(a: Vec, degenerate_below: jax.Array) -> tuple[Vec, jax.Array]:
+def cunit(a: Vec, degenerate_below: float | jax.Array) -> tuple[Vec, jax.Array]:
     """``(a / |a|, |a|^2)``; NaN where ``|a|^2 <= degenerate_below`` (safe where, no NaN gradient)."""
     sq = cdot(a, a)
     bad = sq <= degenerate_below

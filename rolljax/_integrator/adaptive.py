@@ -300,7 +300,7 @@ def integrate_adaptive(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callabl
     return times, states, outs, ok, Stats(accepted, rejected, error)
 
 
-def raise_if_unfinished(time: Array, error: Array | None, accepted: Array | None, rejected: Array | None,
+def raise_if_unfinished(time: Array, error: Array | np.ndarray | None, accepted: Array | None, rejected: Array | None,
                         max_steps: int) -> None:
     """Eager: raise when a tolerance-controlled integration stopped before its end (``error`` inf)."""
     if error is None or not _checks.is_concrete(error):

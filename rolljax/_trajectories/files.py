@@ -19,6 +19,7 @@ import pathlib
 from typing import Any
 
 import jax
+import jax.core  # jax.core.Tracer (jax's namespace does not export the submodule to type checkers)
 import numpy as np
 
 FORMAT = 1
@@ -76,7 +77,8 @@ def write_npz(path: pathlib.Path, kind: str, fields: dict[str, np.ndarray | None
             _NONE: np.array([name for name, value in fields.items() if value is None], dtype=str),
             _FORMAT: np.array(FORMAT)}
     with open(path, "wb") as file:  # a file object: np.savez would add .npz to a name without it
-        np.savez(file, **meta, **arrays)
+        # (arrays only, named by field: the checker also matches the ** to savez's allow_pickle: bool)
+        np.savez(file, **meta, **arrays)  # pyright: ignore[reportArgumentType]
 
 
 def read_npz(path: pathlib.Path) -> tuple[str, dict[str, np.ndarray | None]]:

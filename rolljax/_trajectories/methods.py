@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import functools
 import os
-from typing import Any, Union
+from typing import TYPE_CHECKING, Any, Union
 
 import jax
 import jax.numpy as jnp
@@ -36,6 +36,9 @@ import numpy as np
 from .. import _checks
 from .._geometry.so3 import quaternion_continuous, to_quaternion
 from . import files as _io
+
+if TYPE_CHECKING:  # (types.py imports this module)
+    from .types import ForwardTrajectory, Motion, Trajectory
 
 Array = jax.Array
 PathLike = Union[str, "os.PathLike[str]"]
@@ -114,7 +117,7 @@ class TrajectoryMethods:
                              "to its own .csv.")
         rotation = fields["rotation"]
         quaternion = np.asarray(_quaternion(jnp.asarray(rotation)), dtype=np.float64)
-        groups = [fields["time"][:, None], fields["translation"], quaternion,
+        groups = [time[:, None], fields["translation"], quaternion,
                   fields.get("point_fixed"), fields.get("point_moving"), fields.get("normal")]
         _io.write_csv(p, [(names, values) for (names, _), values in zip(_io.CSV_COLUMNS, groups) if values is not None])
 
@@ -141,7 +144,7 @@ def _qpos(rotation: Array, translation: Array) -> Array:
     return jnp.concatenate([translation, _quaternion(rotation)], axis=-1)
 
 
-def qpos(trajectory: TrajectoryMethods) -> Array:
+def qpos(trajectory: Trajectory | ForwardTrajectory | Motion) -> Array:
     """B's free-joint coordinates in MuJoCo's order, ``[x, y, z, qw, qx, qy, qz]`` at every sample.
 
     MuJoCo's free joint holds a body's position in the world and its orientation as a unit
@@ -176,7 +179,7 @@ def qpos(trajectory: TrajectoryMethods) -> Array:
     return _qpos(jnp.asarray(trajectory.rotation), jnp.asarray(trajectory.translation))
 
 
-def load(path: PathLike) -> Any:
+def load(path: PathLike) -> Trajectory | ForwardTrajectory | Motion:
     """Read a trajectory written by :meth:`~rolljax._trajectories.methods.TrajectoryMethods.save` to a ``.npz``.
 
     Gives back the saved type (:class:`~rolljax.Trajectory`, :class:`~rolljax.ForwardTrajectory` or

@@ -55,6 +55,7 @@ import numpy as np
 from .. import _checks
 from .._drives.forward import ForwardTrajectory, Spin, Surface, _along_problem, _as_rhs
 from .._geometry.curve import Curve, curve_on_surface
+from .._geometry.surface import Chart
 from ..paths import hermite
 
 Array = jax.Array
@@ -126,7 +127,7 @@ def partner_rates(fixed_surface: Surface, fixed_path: Callable[[Array], Array], 
                                fixed_orientation, moving_orientation, trajectory.time, ys, spin_value)
 
 
-def partner_curve(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
+def partner_curve(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Chart,
                   trajectory: ForwardTrajectory, *, spin: Spin = 0.0, fixed_orientation: int = 1,
                   moving_orientation: int = -1) -> Curve:
     r"""B's contact path of a :func:`rolljax.roll_along` motion as a smooth curve on B, parameterized by time.

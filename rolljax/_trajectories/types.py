@@ -20,7 +20,7 @@ and into B.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import jax
 
@@ -28,6 +28,10 @@ from .methods import TrajectoryMethods
 
 Array = jax.Array
 
+# The default of the fields every drive fills (so they are typed ``Array``): None, which only the short
+# positional constructors leave in place.  The integrator's fields are ``Array | None``: the trajectories of
+# :class:`~rolljax.VectorField` (solved by another integrator) leave them None.
+_FILLED_BY_EVERY_DRIVE = cast(Array, None)
 
 
 class _TrajectoryFields(NamedTuple):
@@ -40,11 +44,11 @@ class _TrajectoryFields(NamedTuple):
     omega: Array
     sigma: Array
     # the fields every drive's trajectory has; defaults keep the six-field constructor working
-    point_fixed: Array | None = None
-    point_moving: Array | None = None
-    normal: Array | None = None
-    regular: Array | None = None
-    direction: Array | None = None
+    point_fixed: Array = _FILLED_BY_EVERY_DRIVE
+    point_moving: Array = _FILLED_BY_EVERY_DRIVE
+    normal: Array = _FILLED_BY_EVERY_DRIVE
+    regular: Array = _FILLED_BY_EVERY_DRIVE
+    direction: Array = _FILLED_BY_EVERY_DRIVE
     # what the integrator did (every drive)
     steps_accepted: Array | None = None
     steps_rejected: Array | None = None
@@ -75,7 +79,8 @@ class Trajectory(_TrajectoryFields, TrajectoryMethods):
         error_estimate: ``(n,)``, with ``rtol``/``atol``: the sum of the local error estimates
             ``max |y5 - y4|`` of the accepted steps so far, in the state's units (an estimate, in
             practice an upper bound, of the state's error; ``inf`` from a sample the integration did
-            not reach); 0 for fixed steps, for which RK4 makes no estimate.
+            not reach); 0 for fixed steps, for which RK4 makes no estimate.  These three are None in
+            the trajectory of a :class:`~rolljax.VectorField` (solved by another integrator).
 
     ``speed`` is ``sigma`` under the name the other trajectory types use.
 
@@ -109,11 +114,11 @@ class _ForwardTrajectoryFields(NamedTuple):
     angle_rate: Array
     rcond: Array
     # the fields every drive's trajectory has; defaults keep the fourteen-field constructor working
-    point_fixed: Array | None = None
-    point_moving: Array | None = None
-    normal: Array | None = None
-    slip: Array | None = None
-    regular: Array | None = None
+    point_fixed: Array = _FILLED_BY_EVERY_DRIVE
+    point_moving: Array = _FILLED_BY_EVERY_DRIVE
+    normal: Array = _FILLED_BY_EVERY_DRIVE
+    slip: Array = _FILLED_BY_EVERY_DRIVE
+    regular: Array = _FILLED_BY_EVERY_DRIVE
     # what the integrator did (every drive)
     steps_accepted: Array | None = None
     steps_rejected: Array | None = None
