@@ -1,4 +1,5 @@
-"""rolljax's modules import each other without cycles (function-level imports included).
+"""rolljax's modules import each other without cycles (function-level imports included; imports for type
+checkers only, under ``if TYPE_CHECKING:``, never run and are not counted).
 
 The layers of the package (checks, vectors, SO(3); one surface; frames and contacts; drives and the
 integrator; derivatives, design, examples; plot, CLI) only import downwards: a cycle means a
@@ -20,6 +21,12 @@ def _name(path: pathlib.Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
+def _is_type_checking(test: ast.expr) -> bool:
+    """``TYPE_CHECKING`` or ``typing.TYPE_CHECKING`` (under any module alias)."""
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
 def _imports(path: pathlib.Path, modules: set[str]) -> set[str]:
     """The rolljax modules that ``path`` imports, anywhere in the file (``from . import x``, ``from ._y import z``,
     ``from ..w import v`` in a subpackage), each the deepest one of ``modules`` that the import names."""
@@ -33,7 +40,12 @@ def _imports(path: pathlib.Path, modules: set[str]) -> set[str]:
         if dotted:
             found.add(".".join(dotted))
 
-    for node in ast.walk(ast.parse(path.read_text())):
+    tree = ast.parse(path.read_text())
+    type_only = {id(n) for block in ast.walk(tree) if isinstance(block, ast.If) and _is_type_checking(block.test)
+                 for statement in block.body for n in ast.walk(statement)}
+    for node in ast.walk(tree):
+        if id(node) in type_only:
+            continue
         if isinstance(node, ast.ImportFrom) and node.level >= 1:
             base = package[: len(package) - (node.level - 1)] + (node.module.split(".") if node.module else [])
             for alias in node.names:  # ``from .pkg import module`` names a module, ``from .module import f`` not
@@ -88,3 +100,6 @@ def test_the_cycle_finder_finds_cycles():
     # and those of a subpackage's modules: relative to the subpackage, and from the package above
     assert "_taylor_engine" in graph["_derivatives.along_curves"] and "_taylor_engine.plan" in graph["_taylor_engine.series"]
     assert {"_taylor_engine.ops", "_taylor_engine.rules"} <= graph["_taylor_engine.plan"]
+    # an import for type checkers only is no edge (methods names the trajectory types in annotations)
+    assert "_trajectories.methods" in graph["_trajectories.types"]
+    assert "_trajectories.types" not in graph["_trajectories.methods"]
