@@ -10,9 +10,10 @@ Every nonlinear rule computes coefficient :math:`k \ge 1` of its output as (the 
 The middle sums depend on earlier coefficients alone, so the sweep (:mod:`.sweep`) computes all of
 them together before the rules run; a rule declares its sums as triples ``(a, b, weighted)``
 meaning :math:`\sum_{j=1}^{k-1} w_j a_j b_{k-j}` with :math:`w_j = j` if ``weighted`` (else 1).
-The recurrences are those of Griewank and Walther, *Evaluating Derivatives*, 2nd ed. (SIAM, 2008),
-ch. 13: Table 13.1 (arithmetic operations) and Table 13.2 (``exp``, ``log``, powers, ``sin`` and
-``cos``); a function whose derivative is written with simpler ones, :math:`v' = c(u)\,u'`, gets
+The recurrences are the classical ones for arithmetic operations and for ``exp``, ``log``, powers,
+``sin`` and ``cos`` (Griewank and Walther, *Evaluating Derivatives*, 2nd ed., SIAM, 2008, ch. 13,
+"Taylor and tensor coefficients"; tests/test_taylor.py checks the rules against sympy's derivatives);
+a function whose derivative is written with simpler ones, :math:`v' = c(u)\,u'`, gets
 :math:`v_k = c_0 u_k + \frac1k \sum_{j=1}^{k-1} j\,u_j c_{k-j}`, the rule of ``exp`` with the series
 :math:`c` in place of :math:`v`.
 
@@ -196,7 +197,7 @@ def _emit_select(plan: Any, e: Eqn) -> list[Any]:
     return _add(plan, LINEAR, e)
 
 
-# ---- products and quotients (Table 13.1) ------------------------------------------------------
+# ---- products and quotients ------------------------------------------------------------------
 
 
 def _scale(sw: Any, op: Op) -> list[Array]:  # one factor (or the divisor) has no series
@@ -274,7 +275,7 @@ def _emit_rem(plan: Any, e: Eqn) -> list[Any]:
     return _add(plan, REM, e)
 
 
-# ---- exp, log, powers, sin and cos (Table 13.2) ------------------------------------------------
+# ---- exp, log, powers, sin and cos ------------------------------------------------------------
 
 
 def _exp(sw: Any, op: Op) -> list[Array]:
