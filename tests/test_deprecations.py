@@ -125,7 +125,8 @@ OLD_SPELLINGS = [
     r"\b(relative_curvature|contact_pose)\([^)]*\bcontact\s*=",
 ]
 DOCUMENTS = sorted([ROOT / "README.md", *(ROOT / "docs").glob("*.md"), *(ROOT / "docs").glob("*.py"),
-                    *(ROOT / "notebooks").glob("[0-9][0-9]_*.py"), *(ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")])
+                    *(ROOT / "notebooks").glob("[0-9][0-9]_*.py"), *(ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"),
+                    *(ROOT / "benchmarks").glob("*.py")])
 
 
 @pytest.mark.parametrize("path", DOCUMENTS, ids=[p.name for p in DOCUMENTS])
