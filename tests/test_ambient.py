@@ -193,6 +193,18 @@ def test_ball_on_implicit_plane_matches_the_exact_rigid_motion():
     assert bool(m.regular.all())
 
 
+
+def test_rotation_stays_on_so3_with_coarse_steps():
+    """After every step R is put back on SO(3) to rounding, even when a coarse RK4 step (|omega| h about 0.7
+    rad) leaves it 1e-5 off, as one Newton-Schulz step alone did; the contact stays on both level sets."""
+    c0 = rolljax.AmbientContact(jnp.zeros(3), jnp.array([0.0, 0.0, -R_BALL]), jnp.eye(3))
+    m = rolljax.roll_forward(GROUND, BALL, c0, lambda t: 3.0 * jnp.array([jnp.cos(0.3 * t), jnp.sin(0.7 * t), 0.5]),
+                             duration=10.0, steps=50, substeps=1)
+    rot = np.asarray(m.rotation)
+    assert np.abs(np.einsum("nji,njk->nik", rot, rot) - np.eye(3)).max() <= 1e-14
+    assert np.all(np.linalg.det(rot) > 0.0)
+    assert float(jnp.max(jnp.abs(jax.vmap(BALL.f)(m.point_moving)))) <= 1e-12
+
 _FD8 = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
 
 

@@ -89,11 +89,14 @@ def ambient_rates(ga: _Local, gb: _Local, rotation: Array, omega: Array, slip: A
 def _align(rotation: Array, n_moving: Array, n_fixed: Array) -> Array:
     """Re-orthonormalize ``rotation`` and turn it by the smallest rotation taking ``R n_B`` to ``n_A``.
 
-    One Newton-Schulz step ``R (3 I - R^T R) / 2`` squares the distance from SO(3); the aligning
-    rotation is Rodrigues' formula for the axis ``m x n``, ``I + [c] + [c]^2 / (1 + m . n)``.
+    Three Newton-Schulz steps ``R <- R (3 I - R^T R) / 2``: each squares the distance from SO(3)
+    (about), so a drift of 1e-2 per step is left at rounding and the iteration converges for any
+    ``R`` with singular values in ``(0, sqrt 3)``; the aligning rotation is Rodrigues' formula for
+    the axis ``m x n``, ``I + [c] + [c]^2 / (1 + m . n)``.
     """
     eye = jnp.eye(3, dtype=rotation.dtype)
-    rotation = 0.5 * rotation @ (3.0 * eye - rotation.T @ rotation)
+    for _ in range(3):
+        rotation = 0.5 * rotation @ (3.0 * eye - rotation.T @ rotation)
     m = rotation @ n_moving
     c = cross(m, n_fixed)
     d = dot(m, n_fixed)
