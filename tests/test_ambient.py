@@ -205,6 +205,47 @@ def test_rotation_stays_on_so3_with_coarse_steps():
     assert np.all(np.linalg.det(rot) > 0.0)
     assert float(jnp.max(jnp.abs(jax.vmap(BALL.f)(m.point_moving)))) <= 1e-12
 
+
+# 100 full turns about an axis that turns about e_z at ALPHA: omega(t) = Rz(ALPHA t) W0, so that
+# R(t) = Rz(ALPHA t) exp(t [W0 - ALPHA e_z]) R0 (differentiate: both sides obey dR/dt = [omega] R), and the
+# centre of a ball on the plane z = 0 moves with r omega x e_z, integrated in closed form below.
+W0, ALPHA, TURNS = np.array([2.0, 0.5, 0.8]), 0.35, 100
+TURNS_DURATION = TURNS * 2 * np.pi / float(np.linalg.norm(W0))
+TOL = dict(rtol=1e-12, atol=1e-12, max_steps=80_000)  # Dormand-Prince 5(4): about 38,000 steps on the plane
+
+
+def _turning_omega(t):
+    c, s = jnp.cos(ALPHA * t), jnp.sin(ALPHA * t)
+    return jnp.stack([c * W0[0] - s * W0[1], s * W0[0] + c * W0[1], W0[2] + 0.0 * t])
+
+
+def _rot_z(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def test_a_hundred_full_turns_on_a_plane_match_the_closed_form():
+    """100 turns (628 rad) in a turning direction with spin, to a tolerance: pose and contact to 1e-9 of the
+    closed form, and the contact on B is -r R^T e_z."""
+    rotation0 = expm(_hat([0.3, -0.2, 0.5]))
+    centre0 = np.array([0.4, -0.3, R_BALL])
+    c0 = rolljax.AmbientContact(jnp.array([0.4, -0.3, 0.0]), jnp.asarray(-R_BALL * rotation0.T[:, 2]),
+                                jnp.asarray(rotation0))
+    m = rolljax.roll_forward(GROUND, BALL, c0, _turning_omega, duration=TURNS_DURATION, steps=400, **TOL)
+    t = np.asarray(m.time)
+    turned = float(np.linalg.norm(np.asarray(m.omega), axis=1).mean()) * TURNS_DURATION / (2 * np.pi)
+    assert turned >= TURNS - 1e-9, turned
+    w = W0 - ALPHA * np.array([0.0, 0.0, 1.0])
+    rot = np.stack([_rot_z(ALPHA * ti) @ expm(ti * _hat(w)) @ rotation0 for ti in t])
+    int_wx = (np.sin(ALPHA * t) * W0[0] + (np.cos(ALPHA * t) - 1.0) * W0[1]) / ALPHA
+    int_wy = ((1.0 - np.cos(ALPHA * t)) * W0[0] + np.sin(ALPHA * t) * W0[1]) / ALPHA
+    centre = centre0 + R_BALL * np.stack([int_wy, -int_wx, 0.0 * t], 1)  # c' = r (w_y, -w_x, 0)
+    assert_rel(m.rotation, rot, 1e-9)
+    assert_rel(m.translation, centre, 1e-9)
+    assert_rel(m.point_moving, -R_BALL * rot[:, 2, :], 1e-9)  # -r R^T e_z
+    assert float(jnp.max(jnp.abs(m.point_fixed[:, 2]))) <= 1e-12
+    assert float(jnp.max(jnp.abs(jax.vmap(BALL.f)(m.point_moving)))) <= 1e-12
+
 _FD8 = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
 
 
@@ -242,6 +283,26 @@ def test_ball_rolls_on_curved_level_sets_without_slip(fixed):
     assert float(np.min(m.speed)) > 0.1  # it really rolled
     assert float(np.ptp(np.asarray(m.point_fixed), axis=0).max()) > 0.5
 
+
+
+def test_a_hundred_full_turns_on_an_ellipsoid_without_slip():
+    """The same 100 turns of a ball on a level-set ellipsoid: no slip from the sampled pose alone (1e-9 of the
+    contact speed), both points on their surfaces (1e-12) and the normals aligned (1e-12) at every sample."""
+    ground, ball = surfaces.implicit_ellipsoid(1.5, 1.0, 0.7), surfaces.implicit_sphere(0.4)
+    start = jnp.array([0.0, 0.0, 0.7])
+    rotation0 = jnp.asarray(expm(_hat([0.1, 0.2, 0.3])))
+    c0 = rolljax.AmbientContact(start, -0.4 * rotation0.T @ rolljax.surface_normal(ground, start), rotation0)
+    steps = 16_000  # about 0.04 rad of B's rotation per sample, for the 8th-order differences of the pose
+    m = rolljax.roll_forward(ground, ball, c0, _turning_omega, duration=TURNS_DURATION, steps=steps, **TOL)
+    turned = float(np.linalg.norm(np.asarray(m.omega), axis=1).mean()) * TURNS_DURATION / (2 * np.pi)
+    assert turned >= TURNS - 1e-9, turned
+    slip = _material_velocity(m, TURNS_DURATION / steps)
+    assert float(np.max(np.linalg.norm(slip, axis=1))) <= 1e-9 * float(np.max(m.speed))
+    assert float(jnp.max(jnp.abs(jax.vmap(ground.f)(m.point_fixed)))) <= 1e-12
+    assert float(jnp.max(jnp.abs(jax.vmap(ball.f)(m.point_moving)))) <= 1e-12
+    n_b = jax.vmap(lambda x: rolljax.surface_normal(ball, x, -1))(m.point_moving)
+    assert_rel(jnp.einsum("nij,nj->ni", m.rotation, n_b), m.normal, 1e-12)
+    assert float(np.ptp(np.asarray(m.point_fixed), axis=0).min()) > 0.5  # it wandered over the ellipsoid
 
 # ----------------------------------------------------------------------------- sliding
 
