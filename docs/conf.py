@@ -1,17 +1,18 @@
 """Sphinx configuration of rolljax's documentation site.
 
 Build (README.md, "Documentation"): ``pip install -e ".[docs]" && sphinx-build -W -b html docs docs/_build/html``.
-The pages are the Markdown files of docs/ (MyST), README.md as the front page (docs/index.md) and the API
-reference docs/api.md (autodoc of the Google-style docstrings, through napoleon).
+The pages are the Markdown files of docs/ (MyST), README.md as the front page (docs/index.md), the API
+reference docs/api.md (autodoc of the Google-style docstrings, through napoleon) and the notebooks
+notebooks/NN_name.ipynb (MyST-NB, through the link docs/notebooks -> ../notebooks), rendered with the
+outputs they were committed with: the build executes no notebook (``python notebooks/build.py`` does).
 """
 
 import os
 import pathlib
 import sys
 
-from docutils import nodes
 from sphinx import addnodes
-from sphinx.transforms.post_transforms import SphinxPostTransform
+from sphinx.transforms import SphinxTransform
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -25,16 +26,20 @@ copyright = "rolljax developers, MIT license"
 release = version = rolljax.__version__
 
 extensions = [
-    "myst_parser",
+    "myst_nb",  # MyST-NB: MyST-Parser's Markdown, and the notebooks
     "sphinx.ext.autodoc",
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
 ]
 
-source_suffix = {".md": "markdown"}
+source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
 root_doc = "index"
-# make_figure.py and the figure are not pages; _build is the output
+# make_figure.py and the figures are not pages (no .md/.ipynb suffix); _build is the output
 exclude_patterns = ["_build", "**/.ipynb_checkpoints"]
+
+# MyST-NB: show each notebook's committed outputs, never run a kernel at build time
+nb_execution_mode = "off"
+nb_merge_streams = True  # consecutive prints of a cell in one output block
 
 # MyST: $...$ and $$...$$ maths, and heading anchors so that [text](page.md#a-heading) links resolve
 myst_enable_extensions = ["dollarmath", "amsmath"]
@@ -59,27 +64,40 @@ def _skip_tuple_fields(app, what, name, obj, skip, options):
     return None
 
 
-class _RepositoryFileLinks(SphinxPostTransform):
-    """A Markdown link to a file of the repository that is not a page of the site (benchmarks/README.md, a
-    notebook, LICENSE) becomes a link to that file in the source tree, relative to the built page; a link to
-    a file that does not exist is left to MyST, which reports it (an error under ``-W``)."""
+class _RepositoryFileLinks(SphinxTransform):
+    """Markdown links to files of the repository, as README.md (the front page) and the pages write them.
 
-    default_priority = 5  # before MyST's reference resolver
+    A link to the source of a page of the site (``notebooks/01_paper_examples.ipynb`` from README.md, which
+    MyST reads relative to docs/, where that path is a page only through the link docs/notebooks) becomes a
+    link to that page. A link to any other file of the repository (benchmarks/README.md, CHANGELOG.md,
+    LICENSE) becomes a download: Sphinx copies the file into the site (``_downloads/``), so the link works
+    wherever the site is served. A link to a file that does not exist is left to MyST, which reports it
+    (an error under ``-W``).
+    """
 
-    def run(self, **kwargs):
-        page = pathlib.Path(self.app.builder.outdir, self.app.builder.get_target_uri(self.env.docname)).parent
+    default_priority = 870  # before the doctree-read event (880), where Sphinx collects the downloads
+
+    def apply(self, **kwargs):
+        pages = {self.env.doc2path(doc).resolve(): doc for doc in self.env.found_docs}
+        here = pathlib.Path(self.env.doc2path(self.env.docname)).parent
         for node in list(self.document.findall(addnodes.pending_xref)):
             if node.get("reftype") != "myst":
                 continue
-            target = self._repository_file(node)
-            if target is not None:
-                link = nodes.reference("", "", internal=False, refuri=os.path.relpath(target, page))
-                link += node.children
-                node.replace_self(link)
+            file = self._repository_file(node)
+            if file is None:
+                continue
+            if file in pages:  # a page after all: MyST resolves it (and checks its #anchor)
+                node["refdomain"], node["reftarget"] = "doc", pages[file]
+                continue
+            download = addnodes.download_reference(
+                "", "", refdomain=None, reftype="myst", refdoc=self.env.docname, refexplicit=True,
+                reftarget=os.path.relpath(file, here), classes=["xref", "download", "myst"])
+            download += node.children
+            node.replace_self(download)
 
     def _repository_file(self, node):
         if node.get("refdomain") == "doc":  # a path that looked like a page: docname = the path without suffix
-            if node["reftarget"] in self.env.all_docs:
+            if node["reftarget"] in self.env.found_docs:
                 return None
             stem = pathlib.Path(self.env.srcdir, node["reftarget"])
             found = [stem.with_name(stem.name + s) for s in source_suffix if stem.with_name(stem.name + s).is_file()]
@@ -96,4 +114,4 @@ class _RepositoryFileLinks(SphinxPostTransform):
 
 def setup(app):
     app.connect("autodoc-skip-member", _skip_tuple_fields)
-    app.add_post_transform(_RepositoryFileLinks)
+    app.add_transform(_RepositoryFileLinks)

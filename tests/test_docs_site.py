@@ -4,7 +4,9 @@ docs/api.md must document every public name: each name of ``rolljax``'s namespac
 warnings; modules aside) and each function or class defined in ``rolljax.surfaces``, ``paths``, ``losses``,
 ``examples`` and ``plot``, with one autodoc directive inside an ``{eval-rst}`` block.  When a name is
 missing (or gone), the failure prints the exact lines to add (or remove).  Every page docs/*.md is in the
-site through the glob of docs/index.md's toctree.  The build itself runs as README.md says, with
+site through the glob of docs/index.md's first toctree, and every notebook notebooks/NN_name.ipynb through
+the link docs/notebooks -> ../notebooks and the glob of its "Notebooks" toctree; the notebooks are shown
+with their committed outputs, never executed by the build.  The build itself runs as README.md says, with
 warnings as errors, into a temporary directory.
 """
 
@@ -87,10 +89,15 @@ def test_api_reference_names_nothing_that_is_gone():
 
 def test_every_docs_page_is_in_the_site():
     index = (DOCS / "index.md").read_text()
-    toctree = re.search(r"^```\{toctree\}\n(.*?)^```$", index, re.MULTILINE | re.DOTALL)
-    assert toctree, "docs/index.md has no toctree"
-    lines = toctree.group(1).splitlines()
+    toctrees = re.findall(r"^```\{toctree\}\n(.*?)^```$", index, re.MULTILINE | re.DOTALL)
+    assert toctrees, "docs/index.md has no toctree"
+    lines = toctrees[0].splitlines()
     assert ":glob:" in lines and "*" in lines, "docs/index.md's toctree must take every docs/*.md by its glob `*`"
+    notebooks = [t.splitlines() for t in toctrees if ":caption: Notebooks" in t.splitlines()]
+    assert notebooks and ":glob:" in notebooks[0] and "notebooks/*" in notebooks[0], (
+        "docs/index.md needs a toctree with `:caption: Notebooks` taking every notebook by its glob `notebooks/*`")
+    link = DOCS / "notebooks"
+    assert link.is_symlink() and link.resolve() == ROOT / "notebooks", "docs/notebooks must link to ../notebooks"
     for page in DOCS.glob("*.md"):
         first = page.read_text().lstrip().splitlines()[0]
         assert page.name == "index.md" or first.startswith("# "), f"{page.name}: a page starts with its `# title`"
@@ -101,9 +108,9 @@ def test_build_command_is_documented():
     assert 'python -m pip install -e ".[docs]" && sphinx-build -W -b html docs docs/_build/html' in readme
     tomllib = pytest.importorskip("tomllib")  # Python 3.11+
     extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
-    for package in ("sphinx", "myst-parser", "furo"):  # what docs/conf.py loads
+    for package in ("sphinx", "myst-parser", "myst-nb", "furo"):  # what docs/conf.py loads
         assert any(req.startswith(package) for req in extras["docs"]), f"the docs extra lacks {package}"
-    for package in ("sphinx", "myst-parser"):  # what the build below needs
+    for package in ("sphinx", "myst-parser", "myst-nb"):  # what the build below needs
         assert any(req.startswith(package) for req in extras["test"]), f"the test extra lacks {package}"
     assert "docs/_build/" in (ROOT / ".gitignore").read_text().splitlines()
 
@@ -129,6 +136,9 @@ def test_site_builds_without_warnings(tmp_path):
     problems = re.sub(r"\x1b\[[0-9;]*m", "", log.getvalue())  # without the terminal's colours
     assert not problems, f"sphinx-build -W would fail:\n{problems}"
     assert {page.stem for page in DOCS.glob("*.md")} <= set(app.env.all_docs), "a page of docs/ was not read"
+    notebooks = {f"notebooks/{nb.stem}" for nb in (ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")}
+    assert len(notebooks) >= 6 and notebooks <= set(app.env.all_docs), "a notebook was not read"
+    assert app.config.nb_execution_mode == "off", "the build must show the committed outputs, not run the notebooks"
     objects = app.env.get_domain("py").objects
     not_rendered = [name for name in public_names() if name not in objects]
     assert not not_rendered, f"autodoc rendered no entry for {not_rendered}"
