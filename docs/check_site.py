@@ -15,7 +15,7 @@ It builds the site as README.md says (``sphinx-build -W -b html``, warnings as e
   of a link to a page;
 - opens every page in the browser, and the search page searching for "angular" (which must find
   something), and on each checks that every image loaded, that no request failed and that MathJax
-  typeset every formula (no raw TeX left, no MathJax error);
+  typeset every formula (no raw TeX left, no MathJax error), and that no Markdown table is left as text;
 - writes the screenshots of the front page, an API entry whose docstring has equations
   (``rolljax.angular_velocity``), the conventions page, a notebook cell with a figure and the search,
   for a person to look at: ``OUT/index.png``, ``OUT/api_angular_velocity.png``, ``OUT/conventions.png``,
@@ -118,7 +118,9 @@ def cdn_file(url: str, mathjax: pathlib.Path) -> pathlib.Path | None:
 
 # JavaScript run in each page once it has loaded: wait for MathJax, then say what a reader would see
 INSPECT = r"""async () => {
-  if (window.MathJax && MathJax.startup && MathJax.startup.promise) { await MathJax.startup.promise; }
+  if (window.MathJax && MathJax.startup && MathJax.startup.promise) {  // typeset, or 30 s gone
+    await Promise.race([MathJax.startup.promise, new Promise(done => setTimeout(done, 30000))]);
+  }
   const math = [...document.querySelectorAll('.math')];
   const raw = math.filter(m => !m.querySelector('mjx-container')).map(m => m.textContent.trim().slice(0, 80));
   const errors = [...document.querySelectorAll('mjx-merror')].map(
@@ -133,8 +135,11 @@ INSPECT = r"""async () => {
     const m = node.textContent.match(/\\[a-zA-Z]{2,}|\$[^$\s][^$]*\$/);
     if (m) { tex.push(node.textContent.trim().slice(0, 80)); }
   }
+  // a Markdown table left as text: a paragraph of |-rows with a |---| line (smartquotes make it |—|)
+  const tables = [...document.querySelectorAll('p')].filter(
+    p => /^\s*\|.*\|\s*\n\s*\|\s*[-:\u2013\u2014]/.test(p.textContent)).map(p => p.textContent.trim().slice(0, 80));
   const images = [...document.images].filter(i => !i.complete || i.naturalWidth === 0).map(i => i.src);
-  return {math: math.length, raw, errors, images, tex, mathjax: !!(window.MathJax && MathJax.version)};
+  return {math: math.length, raw, errors, images, tex, tables, mathjax: !!(window.MathJax && MathJax.version)};
 }"""
 
 
@@ -162,6 +167,7 @@ def look(site: pathlib.Path, out: pathlib.Path, chromium: str, mathjax: pathlib.
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
             page = browser.new_page(viewport={"width": 1280, "height": 900})
+            page.set_default_timeout(120_000)  # a busy machine, and the API page is long
             page.route("**/*", route)
             failed = []
             page.on("response", lambda r: r.status >= 400 and failed.append(f"{r.status} {r.url}"))
@@ -190,17 +196,15 @@ def look(site: pathlib.Path, out: pathlib.Path, chromium: str, mathjax: pathlib.
                 problems += [f"{path}: MathJax error in {e!r}" for e in seen["errors"]]
                 problems += [f"{path}: image did not load: {src}" for src in seen["images"]]
                 problems += [f"{path}: TeX outside a formula: {text!r}" for text in seen["tex"]]
+                problems += [f"{path}: a Markdown table not rendered: {text!r}" for text in seen["tables"]]
                 problems += [f"{path}: {f}" for f in failed if not f.endswith("/favicon.ico")]
                 if shot is None:
                     continue
                 if selector is None:
                     page.screenshot(path=out / shot)
                 else:
-                    top, height = page.evaluate(  # where the element is on the page, not in the window
-                        "s => { const r = document.querySelector(s).getBoundingClientRect();"
-                        " return [r.top + window.scrollY, r.height]; }", selector)
-                    clip = {"x": 0, "y": max(top - 16, 0), "width": 1280, "height": min(height + 32, 2400)}
-                    page.screenshot(path=out / shot, clip=clip, full_page=True)
+                    page.locator(selector).first.screenshot(  # without furo's floating back-to-top button
+                        path=out / shot, style=".back-to-top { display: none !important; }")
                 print("wrote", out / shot)
             browser.close()
     finally:

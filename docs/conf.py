@@ -40,6 +40,7 @@ exclude_patterns = ["_build", "**/.ipynb_checkpoints"]
 # MyST-NB: show each notebook's committed outputs, never run a kernel at build time
 nb_execution_mode = "off"
 nb_merge_streams = True  # consecutive prints of a cell in one output block
+nb_render_markdown_format = "myst"  # Markdown outputs (06's benchmark tables) with MyST's tables, not CommonMark
 
 # MyST: $...$ and $$...$$ maths, and heading anchors so that [text](page.md#a-heading) links resolve
 myst_enable_extensions = ["dollarmath", "amsmath"]

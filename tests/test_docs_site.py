@@ -18,6 +18,7 @@ import re
 import warnings
 
 import pytest
+from docutils import nodes
 
 import rolljax
 
@@ -25,6 +26,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 API = DOCS / "api.md"
 MODULES = ("rolljax.surfaces", "rolljax.paths", "rolljax.losses", "rolljax.examples", "rolljax.plot")
+# a Markdown table that was not parsed: a paragraph of |-rows whose second line is |---| (smartquotes: |—|)
+MARKDOWN_TABLE = re.compile(r"\s*\|.*\|\s*\n\s*\|\s*[-:\u2013\u2014]")
 DIRECTIVE = re.compile(r"^\.\. (autofunction|autoclass|autoexception|automodule):: (\S+)", re.MULTILINE)
 
 
@@ -139,6 +142,12 @@ def test_site_builds_without_warnings(tmp_path):
     notebooks = {f"notebooks/{nb.stem}" for nb in (ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")}
     assert len(notebooks) >= 6 and notebooks <= set(app.env.all_docs), "a notebook was not read"
     assert app.config.nb_execution_mode == "off", "the build must show the committed outputs, not run the notebooks"
+    tables = {doc: len(list(app.env.get_doctree(doc).findall(nodes.table))) for doc in sorted(notebooks)}
+    left_as_text = [(doc, paragraph.astext()[:60]) for doc in sorted(notebooks)
+                    for paragraph in app.env.get_doctree(doc).findall(nodes.paragraph)
+                    if MARKDOWN_TABLE.match(paragraph.astext())]
+    assert not left_as_text, f"Markdown tables of notebook outputs shown as text, not tables: {left_as_text}"
+    assert tables["notebooks/06_batching"] > 0, tables  # its benchmark tables, a Markdown output
     objects = app.env.get_domain("py").objects
     not_rendered = [name for name in public_names() if name not in objects]
     assert not not_rendered, f"autodoc rendered no entry for {not_rendered}"
