@@ -15,7 +15,8 @@ It builds the site as README.md says (``sphinx-build -W -b html``, warnings as e
   of a link to a page;
 - opens every page in the browser, and the search page searching for "angular" (which must find
   something), and on each checks that every image loaded, that no request failed and that MathJax
-  typeset every formula (no raw TeX left, no MathJax error), and that no Markdown table is left as text;
+  typeset every formula (no raw TeX left, no MathJax error, none wider than the page at 1280 pixels), and
+  that no Markdown table is left as text;
 - writes the screenshots of the front page, an API entry whose docstring has equations
   (``rolljax.angular_velocity``), the conventions page, a notebook cell with a figure and the search,
   for a person to look at: ``OUT/index.png``, ``OUT/api_angular_velocity.png``, ``OUT/conventions.png``,
@@ -138,8 +139,15 @@ INSPECT = r"""async () => {
   // a Markdown table left as text: a paragraph of |-rows with a |---| line (smartquotes make it |—|)
   const tables = [...document.querySelectorAll('p')].filter(
     p => /^\s*\|.*\|\s*\n\s*\|\s*[-:\u2013\u2014]/.test(p.textContent)).map(p => p.textContent.trim().slice(0, 80));
+  // a displayed formula wider than the text column (cut at the right edge, behind a scroll bar)
+  const tex_of = m => {  // the TeX that MathJax typeset in an element, else the element's text
+    const items = window.MathJax && MathJax.startup && MathJax.startup.document
+      ? MathJax.startup.document.getMathItemsWithin(m) : [];
+    return (items.length ? items[0].math : m.textContent).trim().slice(0, 80);
+  };
+  const wide = [...document.querySelectorAll('div.math')].filter(m => m.scrollWidth > m.clientWidth + 1).map(tex_of);
   const images = [...document.images].filter(i => !i.complete || i.naturalWidth === 0).map(i => i.src);
-  return {math: math.length, raw, errors, images, tex, tables, mathjax: !!(window.MathJax && MathJax.version)};
+  return {math: math.length, raw, errors, images, tex, tables, wide, mathjax: !!(window.MathJax && MathJax.version)};
 }"""
 
 
@@ -197,6 +205,7 @@ def look(site: pathlib.Path, out: pathlib.Path, chromium: str, mathjax: pathlib.
                 problems += [f"{path}: image did not load: {src}" for src in seen["images"]]
                 problems += [f"{path}: TeX outside a formula: {text!r}" for text in seen["tex"]]
                 problems += [f"{path}: a Markdown table not rendered: {text!r}" for text in seen["tables"]]
+                problems += [f"{path}: a formula wider than the page: {text!r}" for text in seen["wide"]]
                 problems += [f"{path}: {f}" for f in failed if not f.endswith("/favicon.ico")]
                 if shot is None:
                     continue

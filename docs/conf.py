@@ -54,6 +54,10 @@ napoleon_google_docstring = True
 napoleon_numpy_docstring = False
 napoleon_use_rtype = False
 
+# MathJax 4 breaks a displayed formula wider than the page at its operators (roll_forward's system of
+# equations), where it would otherwise run past the right edge into a horizontal scroll bar
+mathjax4_config = {"output": {"displayOverflow": "linebreak"}}
+
 html_theme = "furo"
 html_title = f"rolljax {release}"
 
