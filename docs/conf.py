@@ -63,8 +63,12 @@ html_title = f"rolljax {release}"
 
 
 def _skip_tuple_fields(app, what, name, obj, skip, options):
-    """NamedTuple fields are described by each class's ``Attributes:`` section: not again as members."""
+    """NamedTuple fields are described by each class's ``Attributes:`` section: not again as members.  A
+    deprecated alias (a docstring that starts "The old name") is listed in CHANGELOG.md, not in the API."""
     if type(obj).__name__ == "_tuplegetter":
+        return True
+    doc = getattr(obj.fget if isinstance(obj, property) else obj, "__doc__", None) or ""
+    if doc.startswith("The old name"):
         return True
     return None
 

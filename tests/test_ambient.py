@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import assert_rel
+from helpers import assert_rel, hat, rot_z
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
@@ -156,16 +156,12 @@ def _omega_np(t):
     return np.array([1.5 * np.cos(0.3 * t), 2.0 + 0.5 * np.sin(0.2 * t), 0.7 * np.sin(0.5 * t)])
 
 
-def _hat(w):
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
 def _exact_ball_on_plane(times, rotation0, centre0):
     """Rotation from dR/dt = [omega] R and centre from dc/dt = r omega x e_z, by DOP853 at 1e-13."""
 
     def rhs(t, y):
         w = _omega_np(t)
-        return np.concatenate([(_hat(w) @ y[:9].reshape(3, 3)).ravel(), R_BALL * np.cross(w, [0.0, 0.0, 1.0])])
+        return np.concatenate([(hat(w) @ y[:9].reshape(3, 3)).ravel(), R_BALL * np.cross(w, [0.0, 0.0, 1.0])])
 
     sol = solve_ivp(rhs, (times[0], times[-1]), np.concatenate([rotation0.ravel(), centre0]), method="DOP853",
                     t_eval=times, rtol=1e-13, atol=1e-13)
@@ -175,7 +171,7 @@ def _exact_ball_on_plane(times, rotation0, centre0):
 def test_ball_on_implicit_plane_matches_the_exact_rigid_motion():
     """More than 100 rad of rotation in changing directions, with spin: pose and contact to 1e-9."""
     ball, ground = BALL, GROUND
-    rotation0 = jnp.asarray(expm(_hat([0.3, -0.2, 0.5])))
+    rotation0 = jnp.asarray(expm(hat([0.3, -0.2, 0.5])))
     point_moving0 = -R_BALL * rotation0.T @ jnp.array([0.0, 0.0, 1.0])  # B's point touching the plane
     c0 = rolljax.AmbientContact(jnp.array([0.4, -0.3, 0.0]), point_moving0, rotation0)
     duration = 45.0  # the integral of |omega| is about 105 rad
@@ -219,15 +215,10 @@ def _turning_omega(t):
     return jnp.stack([c * W0[0] - s * W0[1], s * W0[0] + c * W0[1], W0[2] + 0.0 * t])
 
 
-def _rot_z(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def test_a_hundred_full_turns_on_a_plane_match_the_closed_form():
     """100 turns (628 rad) in a turning direction with spin, to a tolerance: pose and contact to 1e-9 of the
     closed form, and the contact on B is -r R^T e_z."""
-    rotation0 = expm(_hat([0.3, -0.2, 0.5]))
+    rotation0 = expm(hat([0.3, -0.2, 0.5]))
     centre0 = np.array([0.4, -0.3, R_BALL])
     c0 = rolljax.AmbientContact(jnp.array([0.4, -0.3, 0.0]), jnp.asarray(-R_BALL * rotation0.T[:, 2]),
                                 jnp.asarray(rotation0))
@@ -236,7 +227,7 @@ def test_a_hundred_full_turns_on_a_plane_match_the_closed_form():
     turned = float(np.linalg.norm(np.asarray(m.omega), axis=1).mean()) * TURNS_DURATION / (2 * np.pi)
     assert turned >= TURNS - 1e-9, turned
     w = W0 - ALPHA * np.array([0.0, 0.0, 1.0])
-    rot = np.stack([_rot_z(ALPHA * ti) @ expm(ti * _hat(w)) @ rotation0 for ti in t])
+    rot = np.stack([rot_z(ALPHA * ti) @ expm(ti * hat(w)) @ rotation0 for ti in t])
     int_wx = (np.sin(ALPHA * t) * W0[0] + (np.cos(ALPHA * t) - 1.0) * W0[1]) / ALPHA
     int_wy = ((1.0 - np.cos(ALPHA * t)) * W0[0] + np.sin(ALPHA * t) * W0[1]) / ALPHA
     centre = centre0 + R_BALL * np.stack([int_wy, -int_wx, 0.0 * t], 1)  # c' = r (w_y, -w_x, 0)
@@ -267,7 +258,7 @@ def test_ball_rolls_on_curved_level_sets_without_slip(fixed):
     start = {"ellipsoid": jnp.array([0.0, 0.0, 0.7]), "torus": jnp.array([2.5, 0.0, 0.0])}[fixed]
     ball = surfaces.implicit_sphere(0.4)
     n_a = rolljax.surface_normal(ground, start)
-    rotation0 = jnp.asarray(expm(_hat([0.1, 0.2, 0.3])))
+    rotation0 = jnp.asarray(expm(hat([0.1, 0.2, 0.3])))
     c0 = rolljax.AmbientContact(start, -0.4 * rotation0.T @ n_a, rotation0)
     steps, duration = 500, 10.0
     m = rolljax.roll_forward(ground, ball, c0, lambda t: 0.6 * _omega(t), duration=duration, steps=steps,
@@ -290,7 +281,7 @@ def test_a_hundred_full_turns_on_an_ellipsoid_without_slip():
     contact speed), both points on their surfaces (1e-12) and the normals aligned (1e-12) at every sample."""
     ground, ball = surfaces.implicit_ellipsoid(1.5, 1.0, 0.7), surfaces.implicit_sphere(0.4)
     start = jnp.array([0.0, 0.0, 0.7])
-    rotation0 = jnp.asarray(expm(_hat([0.1, 0.2, 0.3])))
+    rotation0 = jnp.asarray(expm(hat([0.1, 0.2, 0.3])))
     c0 = rolljax.AmbientContact(start, -0.4 * rotation0.T @ rolljax.surface_normal(ground, start), rotation0)
     steps = 16_000  # about 0.04 rad of B's rotation per sample, for the 8th-order differences of the pose
     m = rolljax.roll_forward(ground, ball, c0, _turning_omega, duration=TURNS_DURATION, steps=steps, **TOL)
@@ -308,7 +299,7 @@ def test_a_hundred_full_turns_on_an_ellipsoid_without_slip():
 
 
 def _ball_start(r=R_BALL):
-    rotation0 = jnp.asarray(expm(_hat([0.3, -0.2, 0.5])))
+    rotation0 = jnp.asarray(expm(hat([0.3, -0.2, 0.5])))
     return rolljax.AmbientContact(jnp.array([0.4, -0.3, 0.0]), -r * rotation0.T @ jnp.array([0.0, 0.0, 1.0]),
                                   rotation0)
 
@@ -342,7 +333,7 @@ def test_sliding_and_spinning_in_place():
     m = rolljax.roll_forward(ground, ball, c0, jnp.array([0.0, 0.0, 1.7]), duration=2.0, slip=jnp.zeros(3), **STEPS)
     assert_rel(m.point_fixed, np.broadcast_to(c0.point_fixed, m.point_fixed.shape), EXACT)
     assert_rel(m.point_moving, np.broadcast_to(c0.point_moving, m.point_moving.shape), EXACT)
-    assert_rel(m.rotation[-1], expm(_hat([0.0, 0.0, 3.4])) @ np.asarray(c0.rotation), 1e-9)
+    assert_rel(m.rotation[-1], expm(hat([0.0, 0.0, 3.4])) @ np.asarray(c0.rotation), 1e-9)
 
 
 def test_zero_slip_reproduces_rolling():
@@ -366,7 +357,7 @@ def test_skidding_ball_matches_its_closed_form():
     t = np.asarray(m.time)
     e_z = np.array([0.0, 0.0, 1.0])
     centre = np.array([0.4, -0.3, R_BALL]) + t[:, None] * (s + R_BALL * np.cross(w, e_z))
-    rot = np.stack([expm(ti * _hat(w)) @ np.asarray(c0.rotation) for ti in t])
+    rot = np.stack([expm(ti * hat(w)) @ np.asarray(c0.rotation) for ti in t])
     assert_rel(m.translation, centre, 1e-9)
     assert_rel(m.rotation, rot, 1e-9)
     assert_rel(m.point_moving, -R_BALL * np.einsum("nji,j->ni", rot, e_z), 1e-9)

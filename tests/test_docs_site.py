@@ -151,3 +151,6 @@ def test_site_builds_without_warnings(tmp_path):
     objects = app.env.get_domain("py").objects
     not_rendered = [name for name in public_names() if name not in objects]
     assert not not_rendered, f"autodoc rendered no entry for {not_rendered}"
+    deprecated = [name for name in objects if name.endswith(".omega_frame")]
+    assert not deprecated, f"the API reference shows deprecated aliases (CHANGELOG.md lists them): {deprecated}"
+    assert "rolljax.Kinematics.omega_contact" in objects  # the members themselves are rendered

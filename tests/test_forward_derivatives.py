@@ -29,7 +29,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import assert_rel
+from helpers import assert_rel, hat
 from scipy.spatial.transform import Rotation
 
 import rolljax
@@ -118,10 +118,6 @@ def normal_jet(level, x, o):
         return o * (gam - e * (e @ gam)) / q + o * (-2 * (e @ hu) * hu - (hu @ hu) * e + 3 * (e @ hu) ** 2 * e) / q**2
 
     return o * e, jac, second
-
-
-def hat(w):
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 def tangent_basis(n):
