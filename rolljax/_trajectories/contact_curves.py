@@ -138,8 +138,8 @@ def contact_curves(fixed: Any, moving: Any, trajectory: Trajectory | ForwardTraj
         trajectory: the trajectory, one motion (no batch axes; use ``jax.vmap`` for a batch), with
             uniform samples and at least 3 of them.
         fixed_orientation, moving_orientation: the drive's orientations (``+1`` / ``-1`` by
-            default: A's normal out of A, B's into B); unused for a ``Trajectory``, whose curves
-            carry their normals.
+            default: A's normal out of A, B's into B); for a ``Trajectory``, whose curves carry
+            their normals, they must be left at their defaults.
 
     Returns:
         ``(L, L')``: :class:`~rolljax.Curve` objects on A (A's coordinates) and on B (B's), defined
@@ -147,12 +147,19 @@ def contact_curves(fixed: Any, moving: Any, trajectory: Trajectory | ForwardTraj
         ``L(time[i]) = point_fixed[i]`` and ``L'(time[i]) = point_moving[i]`` and the trajectory's
         rates at the samples.  ``rolljax.Contact(L, L')`` at state ``(t, t)`` and rolling speed
         ``trajectory.speed`` gives the trajectory's omega (eq. 16) to the interpolation's accuracy
-        (the module notes).  Differentiable in the trajectory's samples.
+        (the module notes).  Differentiable in the trajectory's samples.  The accelerations at
+        the samples come from the three-sample formula (the module notes); for a
+        :func:`rolljax.roll_along` motion, :func:`rolljax.partner_curve` builds B's curve from
+        exact ones instead (it needs the drive's arguments).
+
+    ``fixed`` and ``moving`` are not called ``fixed_surface``/``moving_surface``, as in the drives,
+    because for a ``Trajectory`` they are the contact curves.
 
     Raises:
         TypeError: if ``trajectory`` is not one of the three trajectory types, or ``fixed`` /
             ``moving`` is not a surface (a curve, for a ``Trajectory``).
-        ValueError: on a batched trajectory, fewer than 3 samples, or (eagerly) non-uniform times.
+        ValueError: on a batched trajectory, fewer than 3 samples, (eagerly) non-uniform times, or an
+            orientation other than the default with a ``Trajectory``.
 
     Example:
         >>> import jax, jax.numpy as jnp, rolljax
@@ -173,6 +180,11 @@ def contact_curves(fixed: Any, moving: Any, trajectory: Trajectory | ForwardTraj
     times = jnp.asarray(trajectory.time)
     _check_samples(times)
     if isinstance(trajectory, Trajectory):
+        for value, default, name in ((fixed_orientation, 1, "fixed_orientation"),
+                                     (moving_orientation, -1, "moving_orientation")):
+            if _checks.check_orientation(value, name) != default:
+                raise ValueError(f"`{name}` must be left at its default for a rolljax.Trajectory (its curves carry "
+                                 f"their normals), got {value!r}.")
         return _curves_of_curves(fixed, moving, trajectory)
     check_surface(fixed, "fixed")
     check_surface(moving, "moving")
