@@ -14,13 +14,9 @@ without them).
 
 from __future__ import annotations
 
-import atexit
 import inspect
 import math
-import pathlib
 import re
-import shutil
-import tempfile
 
 import jax
 import jax.numpy as jnp
@@ -61,10 +57,30 @@ TRAJ = rolljax.ForwardTrajectory(
     jnp.zeros((3, 2)), jnp.zeros(3), jnp.ones(3),
 )
 
-# a trajectory saved to a file, for load's valid call (file I/O: load is not a JAX function)
-SAVED = pathlib.Path(tempfile.mkdtemp(prefix="rolljax-argument-errors-")) / "trajectory.npz"
-TRAJ.save(SAVED)
-atexit.register(shutil.rmtree, SAVED.parent, True)
+
+class _Saved:
+    """Stands for TRAJ saved to a file (load's valid path; ``suffix`` changes its suffix), which the ``saved``
+    fixture writes when a test runs, not at collection."""
+
+    def __init__(self, suffix: str = ".npz"):
+        self.suffix = suffix
+
+    def __repr__(self) -> str:
+        return f"saved{self.suffix}"
+
+
+SAVED = _Saved()
+
+
+@pytest.fixture(scope="session")
+def saved(tmp_path_factory):
+    path = tmp_path_factory.mktemp("argument-errors") / "trajectory.npz"
+    TRAJ.save(path)  # file I/O: load is not a JAX function
+    return path
+
+
+def _with_file(kwargs, saved):
+    return {k: saved.with_suffix(v.suffix) if isinstance(v, _Saved) else v for k, v in kwargs.items()}
 
 # ----------------------------------------------------------------------------- bad values, by kind
 
@@ -247,7 +263,7 @@ TABLE = [
      {"trajectory": TRAJECTORY_BAD + [(TRAJ.rotation, TRAJ.translation), TRAJ._replace(rotation="x"),
                                       TRAJ._replace(rotation=jnp.eye(3)), TRAJ._replace(translation=jnp.zeros(3))]}),
     ("load", rolljax.load, {"path": SAVED},
-     {"path": WRONG_TYPES + [3, True, b"trajectory.npz", "trajectory.txt", SAVED.with_suffix(".npy")]}),
+     {"path": WRONG_TYPES + [3, True, b"trajectory.npz", "trajectory.txt", _Saved(".npy")]}),
     ("paths.hermite", paths.hermite, {"times": [0.0, 1.0], "values": jnp.zeros((2, 2)),
                                        "rates": jnp.zeros((2, 2))},
      {"times": array((2, 1)) + [[0.0], [1.0, 0.0], [0.0, NAN]], "values": array((3, 2), (2,)),
@@ -355,9 +371,9 @@ def _assert_names(message, arg):
 
 @pytest.mark.parametrize("name, fn, valid, arg, bad", CASES,
                          ids=[f"{name}-{arg}-{i}-{_id(bad)}" for i, (name, _, _, arg, bad) in enumerate(CASES)])
-def test_bad_argument_is_named(name, fn, valid, arg, bad):
+def test_bad_argument_is_named(name, fn, valid, arg, bad, saved):
     with pytest.raises((TypeError, ValueError)) as info:
-        fn(**{**valid, arg: bad})
+        fn(**_with_file({**valid, arg: bad}, saved))
     _assert_names(str(info.value), arg)
 
 
@@ -370,9 +386,9 @@ VALID = [(name, fn, valid) for name, fn, valid, _ in TABLE if name not in COMPIL
 
 
 @pytest.mark.parametrize("name, fn, valid", VALID, ids=[f"{name}-{i}" for i, (name, _, _) in enumerate(VALID)])
-def test_valid_call_passes(name, fn, valid):
+def test_valid_call_passes(name, fn, valid, saved):
     """The rest of each bad call is valid: a case fails because of its bad value alone."""
-    fn(**valid)
+    fn(**_with_file(valid, saved))
 
 
 def test_every_argument_of_every_public_function_is_walked():
