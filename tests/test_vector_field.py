@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+import scipy.linalg
 from helpers import assert_rel
 
 import rolljax
@@ -149,33 +150,84 @@ def test_docs_forward_event_before_the_singular_relative_curvature(docs):
 
 @pytest.mark.slow
 def test_docs_chart_free_drift_and_projection(docs):
-    """Block 2: 40 time units of the chart-free drive without its projection. The raw states drift off the
-    constraint set by more than the tolerance (1e-8) and the projection puts them back (the block checks 1e-13);
-    the projected motion is roll_forward's (which projects after every step)."""
+    """Block 2: 8 time units of the chart-free drive without its projection. The raw states drift off the
+    constraint set (measured 2.3e-8 at the tolerance 1e-8) and the projection puts them back (the block checks
+    1e-13); the projected motion is roll_forward's (which projects after every step)."""
     space = docs[2]
     raw = space["drift"](space["sol"].ys)
     assert 1e-9 < raw < 1e-6, raw
     motion = space["motion"]
     assert type(motion) is rolljax.Motion
-    # sampled every time unit (the normal turns by more than a right angle in 5), 80 RK4 steps each
-    reference = rolljax.roll_forward(space["a"], space["b"], space["c0"], lambda t: space["omega"](t, None), 40.0,
-                                     40, substeps=80)
+    # sampled every time unit (the normal turns by more than a right angle in 5), 40 RK4 steps each: measured
+    # 5.5e-8 from the solve (1.5e-8 with 80 steps each or to rtol = 1e-11: the solve's own error at 1e-8)
+    reference = rolljax.roll_forward(space["a"], space["b"], space["c0"], lambda t: space["omega"](t, None), 8.0,
+                                     8, substeps=40)
     for name in ("rotation", "translation", "omega", "point_fixed", "point_moving", "normal", "velocity"):
-        assert_rel(getattr(motion, name), getattr(reference, name)[::5], 2e-6, err_msg=name)
+        assert_rel(getattr(motion, name), getattr(reference, name), 2e-7, err_msg=name)
 
 
-def test_stabilized_rates_pull_back_and_vanish_on_the_constraint_set(docs):
-    space = docs[2]
-    field, lam, t = space["field"], 3.0, 1.3
-    stable = rolljax.roll_forward_vector_field(space["a"], space["b"], space["omega"], stabilization=lam)
-    on = field.project(t, jax.tree_util.tree_map(lambda x: x[2], space["sol"].ys))
-    for got, want in zip(stable(t, on), field(t, on)):
+LAM = 3.0
+STABLE_FIELD = rolljax.roll_forward_vector_field(surfaces.implicit_plane(), surfaces.implicit_sphere(0.4),
+                                                 stabilization=LAM)
+TURN = jnp.asarray(scipy.linalg.expm(np.array([[0.0, -0.3, 0.5], [0.3, 0.0, -0.2], [-0.5, 0.2, 0.0]])))
+# on the constraint set: R (-p_B / 0.4) = e_z, B's normal into B carried onto A's
+ON = rolljax.AmbientContact(jnp.array([0.3, -0.2, 0.0]), -0.4 * TURN[2], TURN)
+W = jnp.array([0.2, 1.0, -0.4])  # omega, the fields' args
+
+
+def test_stabilized_rates_pull_back_and_vanish_on_the_constraint_set():
+    for got, want in zip(STABLE_FIELD(0.3, ON, W), AMBIENT_FIELD(0.3, ON, W)):
         assert_rel(got, want, 1e-13)
-    off = rolljax.AmbientContact(on.point_fixed + 1e-4 * jnp.array([0.0, 0.0, 1.0]), on.point_moving, on.rotation)
-    pulled = jax.tree_util.tree_map(lambda u, v: u - v, stable(t, off), field(t, off))
-    for got, x, p in zip(pulled, off, field.project(t, off)):
-        assert_rel(got, lam * (p - x), 1e-12)
+    off = ON._replace(point_fixed=ON.point_fixed + 1e-4 * jnp.array([0.0, 0.0, 1.0]))
+    pulled = jax.tree_util.tree_map(lambda u, v: u - v, STABLE_FIELD(0.3, off, W), AMBIENT_FIELD(0.3, off, W))
+    for got, x, p in zip(pulled, off, AMBIENT_FIELD.project(0.3, off)):
+        assert_rel(got, LAM * (p - x), 1e-12)
     assert float(jnp.abs(pulled.point_fixed).max()) > 1e-5
+
+
+def _off_so3(y):
+    return float(jnp.abs(y.rotation.T @ y.rotation - jnp.eye(3)).max())
+
+
+def test_one_projection_squares_the_distance_to_the_constraint_set():
+    """R off SO(3) by 1e-4: one projection leaves about 1e-8 (Newton-Schulz), a second one rounding."""
+    off = ON._replace(rotation=ON.rotation @ (jnp.eye(3) + 0.5e-4 * jnp.array([[1.0, 0.3, 0.0], [0.3, -0.5, 0.2],
+                                                                                [0.0, 0.2, 0.8]])))
+    once = AMBIENT_FIELD.project(0.0, off)
+    twice = AMBIENT_FIELD.project(0.0, once)
+    assert 5e-5 < _off_so3(off) < 2e-4
+    assert 1e-10 < _off_so3(once) < 1e-7
+    assert _off_so3(twice) < 1e-14
+    assert_rel(once.rotation @ (-once.point_moving / 0.4), [0.0, 0.0, 1.0], 1e-7)  # R n_B = n_A, to |R^T R - I|
+
+
+def test_stabilized_departure_decays_like_exp_minus_lambda_t():
+    """Off the plane by z0, the stabilized contact on A has dz/dt = -lam z exactly (the raw rate is tangent, the
+    projection onto a plane exact): classical RK4 (h = 1/20) of the field gives z0 exp(-lam t); without the
+    stabilization z stays. B's point off its sphere and R off SO(3) decay at the same rate (to first order)."""
+    y = ON._replace(point_fixed=ON.point_fixed + jnp.array([0.0, 0.0, 1e-4]),
+                    point_moving=ON.point_moving * (1.0 + 1e-4),
+                    rotation=ON.rotation @ (jnp.eye(3) + 1e-4 * jnp.diag(jnp.array([1.0, -0.5, 0.3]))))
+    y_raw, h, steps = y, 0.05, 20
+
+    def step(field, t, y):
+        def add(y, k, c):
+            return jax.tree_util.tree_map(lambda a, b: a + c * b, y, k)
+        k1 = field(t, y, W)
+        k2 = field(t + h / 2, add(y, k1, h / 2), W)
+        k3 = field(t + h / 2, add(y, k2, h / 2), W)
+        k4 = field(t + h, add(y, k3, h), W)
+        return jax.tree_util.tree_map(lambda a, b, c, d, e: a + h / 6 * (b + 2 * c + 2 * d + e), y, k1, k2, k3, k4)
+
+    start = (1e-4, float(jnp.linalg.norm(y.point_moving)) - 0.4, _off_so3(y))
+    for i in range(steps):
+        y = step(STABLE_FIELD, i * h, y)
+        y_raw = step(AMBIENT_FIELD, i * h, y_raw)
+    decay = np.exp(-LAM * h * steps)
+    assert_rel(y.point_fixed[2], 1e-4 * decay, 1e-5)  # RK4's error in exp(-3 t): (lam h)^4 / 120 per step
+    assert_rel(float(jnp.linalg.norm(y.point_moving)) - 0.4, start[1] * decay, 1e-2)
+    assert_rel(_off_so3(y), start[2] * decay, 1e-2)
+    assert_rel(y_raw.point_fixed[2], 1e-4, 1e-12)  # the raw field keeps the departure
 
 
 # ----------------------------------------------------------------------------- roll_along: rates and trajectory
@@ -275,6 +327,8 @@ def test_bad_states_and_args_are_named():
         rolljax.roll_vector_field(VIVIANI, lambda t, a: jnp.ones(2))(0.0, jnp.zeros(2), None)
     with pytest.raises(ValueError, match="`ys` must have a leading axis"):
         ROLL_FIELD.trajectory(TS, jnp.zeros((3, 2)), 1.0)
+    with pytest.raises(TypeError, match="`stabilization` must be a concrete number"):  # it would leak from the trace
+        jax.jit(lambda lam: rolljax.roll_forward_vector_field(PLANE, TORUS, stabilization=lam) is None)(1.0)
 
 
 def test_slip_none_is_no_slip_as_in_roll_forward():

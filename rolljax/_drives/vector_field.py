@@ -2,9 +2,9 @@ r"""Every drive's state ODE as a vector field in diffrax's form ``f(t, y, args)`
 
 :func:`rolljax.roll`, :func:`rolljax.roll_forward` and :func:`rolljax.roll_along` integrate their
 state with fixed-step RK4, or to a tolerance with a Dormand-Prince pair (``rtol``/``atol``).  The
-same right-hand sides are public here, so that any ODE solver
-that takes ``f(t, y, args)`` (diffrax's ``ODETerm``) runs the motion with its own step-size
-control, dense output and events; ``docs/diffrax.md`` gives the recipe and what was measured.
+same right-hand sides are public here, so that any ODE solver that takes ``f(t, y, args)``
+(diffrax's ``ODETerm``) runs the motion with its other solvers, dense output, events and adjoints;
+``docs/diffrax.md`` gives the recipe.
 
 Each constructor returns a :class:`VectorField` ``(rates, trajectory, project)``:
 
@@ -13,7 +13,8 @@ Each constructor returns a :class:`VectorField` ``(rates, trajectory, project)``
 * ``trajectory(ts, ys, args)`` turns states sampled at times ``ts`` (leading axis, as diffrax's
   ``sol.ts``, ``sol.ys``) into the drive's trajectory type with every field (B's pose, omega,
   both contact points, the normal, ...);
-* ``project(t, y, args)`` puts a state back on its constraint set (the identity where there is none).
+* ``project(t, y, args)`` is one projection step towards the constraint set, the drive's after each
+  step (the identity where there is no constraint): the distance to the set is squared, not zeroed.
 
 **States.**  ``roll``: ``y = [t_fixed, t_moving]`` ``(2,)``.  ``roll_forward`` and ``roll_along`` on
 two charts: ``y`` is a :class:`~rolljax.ContactPoint` ``(uv_fixed, uv_moving, angle)``; chart-free
@@ -33,9 +34,13 @@ that change between solves go in ``args``, so one compiled solve serves them all
 **The chart-free drive is a DAE.**  Its state must stay on the constraint set: both points on
 their surfaces, ``R`` a rotation with ``R n_B = n_A``.  The exact flow keeps it there, a solver
 only to its tolerance; :func:`rolljax.roll_forward` projects after every step.  ``project`` is that
-projection, ``trajectory`` applies it to every sample, and ``stabilization = lambda > 0`` adds
-``lambda (project(y) - y)`` to the rates (zero on the constraint set, so the motion is unchanged
-there; off it the drift decays like ``exp(-lambda t)``).
+projection step: three Newton steps put each point on its surface, one Newton-Schulz step
+``R (3 I - R^T R) / 2`` squares ``R``'s distance from SO(3), and the smallest rotation turns ``R n_B``
+onto ``n_A`` (left out when they are more than 120 degrees apart: that is not a drift).  From a
+drift ``d`` it leaves about ``d**2``.  ``trajectory`` applies it to every sample, and
+``stabilization = lambda > 0`` adds ``lambda (project(y) - y)`` to the rates (zero on the
+constraint set, so the motion is unchanged there; off it a small departure decays like
+``exp(-lambda t)``).  ``lambda`` is a concrete number, fixed when the field is built.
 """
 
 from __future__ import annotations
@@ -80,9 +85,11 @@ class VectorField:
             ``ForwardTrajectory`` or ``Motion``) at times ``ts`` ``(n,)`` from states ``ys`` with a
             leading axis ``n`` (diffrax's ``sol.ts``, ``sol.ys``).  Chart-free states are projected
             first.  ``regular`` compares consecutive samples only (no solver stages are seen).
-        project: ``project(t, y, args=None)``: ``y`` put back on its constraint set (the drive's
-            projection after each step: points onto their surfaces, ``R`` onto SO(3) with
-            ``R n_B = n_A``); the identity for ``roll`` and for chart states.
+        project: ``project(t, y, args=None)``: one projection step of ``y`` towards its constraint
+            set, the drive's after each step (Newton steps of the points onto their surfaces, one
+            Newton-Schulz step of ``R`` towards SO(3), then ``R n_B`` turned onto ``n_A``): it
+            squares the distance to the set, so apply it again for a large drift; the identity
+            for ``roll`` and for chart states.
     """
 
     rates: Callable[[Array, PyTree, PyTree], PyTree]
@@ -286,13 +293,19 @@ def _forward_trajectory(fixed_surface, moving_surface, omega, slip, oa, ob, in_f
 
 
 def _check_stabilization(stabilization: Any) -> Array | None:
-    """The rate as an array, or None for a concrete 0 (no projection is traced then)."""
+    """The rate as an array, or None for 0 (no projection is traced then).
+
+    Concrete only: the field's functions close over it, so a value traced by an enclosing ``jit``
+    would leak out of that trace with the field.
+    """
     value = _checks.as_float_scalar(stabilization, "stabilization")
-    if _checks.is_concrete(value):
-        if not float(value) >= 0:
-            raise ValueError(f"`stabilization` must be a rate >= 0 (1 / time), got {float(value)!r}.")
-        if float(value) == 0:
-            return None
+    if not _checks.is_concrete(value):
+        raise TypeError("`stabilization` must be a concrete number (the field keeps it), got a traced value: build "
+                        "the field outside jax.jit, and put what changes between solves in `args`.")
+    if not float(value) >= 0:
+        raise ValueError(f"`stabilization` must be a rate >= 0 (1 / time), got {float(value)!r}.")
+    if float(value) == 0:
+        return None
     return value
 
 
@@ -324,9 +337,10 @@ def roll_forward_vector_field(fixed_surface: Surface, moving_surface: Surface, o
             no slip, as in :func:`rolljax.roll_forward`.
         fixed_orientation, moving_orientation: the normals' signs, as in :func:`rolljax.roll_forward`.
         omega_coordinates: ``"fixed"`` or ``"contact"``, as in :func:`rolljax.roll_forward`.
-        stabilization: ``lambda >= 0`` (1 / time): for chart-free states, adds
+        stabilization: ``lambda >= 0`` (1 / time), a concrete number: for chart-free states, adds
             ``lambda (project(y) - y)`` to the rates, which pulls a drifting state back to the
-            constraint set and is zero on it.  Default 0.
+            constraint set (a small departure decays like ``exp(-lambda t)``) and is zero on it.
+            Default 0.
 
     Returns:
         A :class:`VectorField`; ``trajectory`` gives a :class:`~rolljax.ForwardTrajectory` (chart
