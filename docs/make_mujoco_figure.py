@@ -7,7 +7,8 @@ a free ball of 1 kg on a plane under gravity, held to the plan by a weld to a mo
 ``rolljax.qpos`` at every step, for two contact stiffnesses (``solref`` time constants 0.02 s, MuJoCo's
 default, and 0.004 s). The figure shows the paths, the slip speed MuJoCo's soft contact lets the ball
 have (the velocity of the ball's material point at the contact, tangential part) against the rolling
-speed, and the penetration and the distance from the plan; the script prints the numbers the docs quote.
+speed, and the penetration and the distance from the plan; the script prints the numbers that
+benchmarks/README.md records.
 """
 
 from __future__ import annotations
