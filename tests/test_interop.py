@@ -5,14 +5,18 @@ Three drives compile once each (module fixtures), batched by ``jax.vmap`` where 
 radius 0.5 on a fixed ball of radius 2, two angular velocities) and ``roll`` (the paper's disk on a plane
 path of curvature 0.5). Every angular velocity turns B several times, so the quaternion's ``w`` crosses 0.
 Independent references: scipy's matrix exponential, fourth-order finite differences, jaxlie's SO3/SE3,
-MuJoCo's collision detector and kinematics, NumPy's and Python's CSV readers.
+MuJoCo's collision detector and kinematics, NumPy's and Python's CSV readers. docs/interop.md's python blocks
+run too (one more compiled ``roll_forward``: the page's own surfaces), and their results are checked.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import importlib.util
+import io
 import pathlib
+import re
 
 import jax
 import jax.numpy as jnp
@@ -81,6 +85,43 @@ def rolled():
 
     Its fields stay JAX arrays (the other two are NumPy arrays): every method takes either."""
     return rolljax.roll(examples.disk_on_plane(1.0, 0.5), [0.0, 0.0], 1.0, DURATION, STEPS)
+
+
+@pytest.fixture(scope="module")
+def docs():
+    """docs/interop.md's python blocks, run in order in one namespace (each uses the names of the ones before), as a
+    reader runs them: JAX's default rank promotion (the page's jaxlie calls broadcast over the samples)."""
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "docs" / "interop.md").read_text(), flags=re.S)
+    assert len(blocks) == 3
+    space = {"__name__": "interop_md"}
+    with jax.numpy_rank_promotion("allow"), contextlib.redirect_stdout(io.StringIO()) as out:
+        for i, block in enumerate(blocks):
+            exec(compile(block, f"docs/interop.md block {i}", "exec"), space)
+    space["printed"] = out.getvalue()
+    return space
+
+
+def test_docs_blocks_do_what_their_comments_say(docs, forward):
+    """jaxlie's views of the page's ball (the forward fixture's first member), MuJoCo's contact at every sample (the
+    block asserts it), and the files read back."""
+    traj = docs["traj"]
+    for name in ("time", "rotation", "translation", "point_fixed", "point_moving"):
+        np.testing.assert_allclose(np.asarray(getattr(traj, name)), getattr(forward, name)[0], rtol=0, atol=1e-13)
+    rotation = np.asarray(traj.rotation)
+    assert np.abs(np.asarray(docs["so3"].as_matrix()) - rotation).max() < 1e-14
+    assert np.abs(np.asarray(docs["contact_on_a"]) - np.asarray(traj.point_fixed)).max() < 1e-12
+    q, wxyz = np.asarray(traj.quaternion), np.asarray(docs["wxyz"])
+    assert np.abs(np.sign(np.sum(wxyz * q, -1, keepdims=True)) * wxyz - q).max() < 1e-14
+    assert np.abs(np.asarray(docs["rotation"]) - rotation).max() < 1e-14
+    np.testing.assert_array_equal(np.asarray(docs["translation"]), np.asarray(traj.translation))
+    assert docs["k"] == STEPS  # the MuJoCo loop checked every sample
+    back = docs["back"]
+    assert type(back) is rolljax.ForwardTrajectory
+    for name in traj._fields:
+        x, y = getattr(traj, name), getattr(back, name)
+        assert (x is None and y is None) or np.asarray(x).tobytes() == np.asarray(y).tobytes(), name
+    np.testing.assert_array_equal(docs["table"]["qw"], q[:, 0])
+    assert docs["printed"].strip()
 
 
 @pytest.fixture(scope="module", params=["forward", "motion", "rolled"])
