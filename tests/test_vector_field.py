@@ -275,25 +275,32 @@ def test_chart_free_along_field_is_roll_alongs_motion():
 
 
 def test_field_under_jit_vmap_grad_jacfwd():
+    """The field inside one jitted program, under vmap, jacrev and jacfwd, with central differences: against its
+    eager calls and contact_rates (one compilation for all the transformations)."""
     y = jnp.array([0.4, -0.2])
-    f = jax.jit(ROLL_FIELD)
-    assert_rel(f(0.3, y, 1.2), ROLL_FIELD(0.3, y, 1.2), 1e-15)
-    assert_rel(f(0.3, y, 1.2), rolljax.contact_rates(VIVIANI, y, _sigma(0.3, 1.2)), 1e-13)
     ys = jnp.stack([y, y + 0.1, y - 0.2])
-    batched = jax.vmap(ROLL_FIELD, in_axes=(None, 0, None))(0.3, ys, 1.2)
-    assert_rel(batched[1], ROLL_FIELD(0.3, ys[1], 1.2), 1e-15)
-    rev = jax.jacrev(ROLL_FIELD, argnums=1)(0.3, y, 1.2)
-    fwd = jax.jacfwd(ROLL_FIELD, argnums=1)(0.3, y, 1.2)
-    assert_rel(rev, fwd, 1e-12)
-    h = 1e-6
-    fd = (ROLL_FIELD(0.3, y + jnp.array([h, 0.0]), 1.2) - ROLL_FIELD(0.3, y - jnp.array([h, 0.0]), 1.2)) / (2 * h)
-    assert_rel(fwd[:, 0], fd, 1e-7)
-    # a chart state: B's parameter rates as the angle turns (the rolling direction on B turns with it)
-    def rate(psi):
-        return FORWARD_FIELD(0.2, C0._replace(angle=psi), 1.0).uv_moving
+    h, psi = 1e-6, 1.1
 
-    psi, h = 1.1, 1e-6
-    assert_rel(jax.jacfwd(rate)(psi), (rate(psi + h) - rate(psi - h)) / (2 * h), 1e-7)
+    def rate(angle):  # a chart state: B's parameter rates as the angle turns (the rolling direction on B turns)
+        return FORWARD_FIELD(0.2, C0._replace(angle=angle), 1.0).uv_moving
+
+    @jax.jit
+    def transformed(y, ys):
+        dy = jnp.array([h, 0.0])
+        return dict(value=ROLL_FIELD(0.3, y, 1.2), batched=jax.vmap(ROLL_FIELD, in_axes=(None, 0, None))(0.3, ys, 1.2),
+                    rev=jax.jacrev(ROLL_FIELD, argnums=1)(0.3, y, 1.2),
+                    fwd=jax.jacfwd(ROLL_FIELD, argnums=1)(0.3, y, 1.2),
+                    fd=(ROLL_FIELD(0.3, y + dy, 1.2) - ROLL_FIELD(0.3, y - dy, 1.2)) / (2 * h),
+                    chart=jax.jacfwd(rate)(psi), chart_fd=(rate(psi + h) - rate(psi - h)) / (2 * h))
+
+    out = transformed(y, ys)
+    assert_rel(out["value"], ROLL_FIELD(0.3, y, 1.2), 1e-15)
+    assert_rel(out["value"], rolljax.contact_rates(VIVIANI, y, _sigma(0.3, 1.2)), 1e-13)
+    assert_rel(out["batched"][1], ROLL_FIELD(0.3, ys[1], 1.2), 1e-15)
+    assert_rel(out["rev"], out["fwd"], 1e-12)
+    assert_rel(out["fwd"][:, 0], out["fd"], 1e-7)
+    assert_rel(out["chart"], out["chart_fd"], 1e-7)
+    assert float(jnp.abs(out["chart"]).max()) > 0.1  # the rates do turn with the angle
 
 
 @pytest.mark.slow
