@@ -189,15 +189,22 @@ def _off_so3(y):
     return float(jnp.abs(y.rotation.T @ y.rotation - jnp.eye(3)).max())
 
 
-def test_one_projection_squares_the_distance_to_the_constraint_set():
-    """R off SO(3) by 1e-4: one projection leaves about 1e-8 (Newton-Schulz), a second one rounding."""
+def test_one_projection_puts_r_back_on_so3():
+    """R off SO(3) by 1e-4: one projection (three Newton-Schulz steps, each squaring the distance) leaves
+    rounding; R off by 1e-1 is left about 1e-1 ** 8 off, a second projection takes it to rounding."""
     off = ON._replace(rotation=ON.rotation @ (jnp.eye(3) + 0.5e-4 * jnp.array([[1.0, 0.3, 0.0], [0.3, -0.5, 0.2],
                                                                                 [0.0, 0.2, 0.8]])))
     once = AMBIENT_FIELD.project(0.0, off)
     twice = AMBIENT_FIELD.project(0.0, once)
     assert 5e-5 < _off_so3(off) < 2e-4
-    assert 1e-10 < _off_so3(once) < 1e-7
+    assert _off_so3(once) < 1e-14
     assert _off_so3(twice) < 1e-14
+    far = ON._replace(rotation=ON.rotation @ (jnp.eye(3) + 0.5e-1 * jnp.array([[1.0, 0.3, 0.0], [0.3, -0.5, 0.2],
+                                                                                [0.0, 0.2, 0.8]])))
+    far_once = AMBIENT_FIELD.project(0.0, far)
+    assert 5e-2 < _off_so3(far) < 2e-1
+    assert 1e-13 < _off_so3(far_once) < 1e-6  # three squarings of about 1e-1
+    assert _off_so3(AMBIENT_FIELD.project(0.0, far_once)) < 1e-14
     assert_rel(once.rotation @ (-once.point_moving / 0.4), [0.0, 0.0, 1.0], 1e-7)  # R n_B = n_A, to |R^T R - I|
 
 
@@ -257,7 +264,7 @@ def test_chart_free_along_field_is_roll_alongs_motion():
         return jnp.stack([t, 0.3 * t**2, 0 * t])
 
     start = jnp.array([0.0, 0.0, -0.5])
-    # substeps: the drive's projection (one Newton-Schulz step) squares the per-step drift of R off SO(3)
+    # substeps: RK4's error, not the projection (which leaves R on SO(3) to rounding), sets the tolerance
     reference = rolljax.roll_along(ground, path, ball, start, jnp.eye(3), 1.0, 4, spin=0.4, substeps=10)
     field = rolljax.roll_along_vector_field(ground, path, ball, spin=0.4)
     ys = rolljax.AmbientContact(reference.coordinates_fixed, reference.coordinates_moving, reference.rotation)

@@ -34,10 +34,10 @@ that change between solves go in ``args``, so one compiled solve serves them all
 **The chart-free drive is a DAE.**  Its state must stay on the constraint set: both points on
 their surfaces, ``R`` a rotation with ``R n_B = n_A``.  The exact flow keeps it there, a solver
 only to its tolerance; :func:`rolljax.roll_forward` projects after every step.  ``project`` is that
-projection step: three Newton steps put each point on its surface, one Newton-Schulz step
-``R (3 I - R^T R) / 2`` squares ``R``'s distance from SO(3), and the smallest rotation turns ``R n_B``
-onto ``n_A`` (left out when they are more than 120 degrees apart: that is not a drift).  From a
-drift ``d`` it leaves about ``d**2``.  ``trajectory`` applies it to every sample, and
+projection step: three Newton steps put each point on its surface, three Newton-Schulz steps
+``R <- R (3 I - R^T R) / 2`` take ``R`` to SO(3) (each squares the distance), and the smallest rotation
+turns ``R n_B`` onto ``n_A`` (left out when they are more than 120 degrees apart: that is not a
+drift).  A drift of ``R`` off SO(3) of up to about 1e-2 is left at rounding.  ``trajectory`` applies it to every sample, and
 ``stabilization = lambda > 0`` adds ``lambda (project(y) - y)`` to the rates (zero on the
 constraint set, so the motion is unchanged there; off it a small departure decays like
 ``exp(-lambda t)``).  ``lambda`` is a concrete number, fixed when the field is built.
@@ -86,10 +86,10 @@ class VectorField:
             leading axis ``n`` (diffrax's ``sol.ts``, ``sol.ys``).  Chart-free states are projected
             first.  ``regular`` compares consecutive samples only (no solver stages are seen).
         project: ``project(t, y, args=None)``: one projection step of ``y`` towards its constraint
-            set, the drive's after each step (Newton steps of the points onto their surfaces, one
-            Newton-Schulz step of ``R`` towards SO(3), then ``R n_B`` turned onto ``n_A``): it
-            squares the distance to the set, so apply it again for a large drift; the identity
-            for ``roll`` and for chart states.
+            set, the drive's after each step (Newton steps of the points onto their surfaces,
+            three Newton-Schulz steps of ``R`` onto SO(3), each squaring the distance, then
+            ``R n_B`` turned onto ``n_A``); apply it again for a drift larger than about 1e-2;
+            the identity for ``roll`` and for chart states.
     """
 
     rates: Callable[[Array, PyTree, PyTree], PyTree]
