@@ -37,10 +37,10 @@ only to its tolerance; :func:`rolljax.roll_forward` projects after every step.  
 projection step: three Newton steps put each point on its surface, three Newton-Schulz steps
 ``R <- R (3 I - R^T R) / 2`` take ``R`` to SO(3) (each squares the distance), and the smallest rotation
 turns ``R n_B`` onto ``n_A`` (left out when they are more than 120 degrees apart: that is not a
-drift).  A drift of ``R`` off SO(3) of up to about 1e-2 is left at rounding.  ``trajectory`` applies it to every sample, and
-``stabilization = lambda > 0`` adds ``lambda (project(y) - y)`` to the rates (zero on the
-constraint set, so the motion is unchanged there; off it a small departure decays like
-``exp(-lambda t)``).  ``lambda`` is a concrete number, fixed when the field is built.
+drift).  A drift of ``R`` off SO(3) of up to about 1e-2 is left at rounding.  ``trajectory``
+applies it to every sample, and ``stabilization = lambda > 0`` adds ``lambda (project(y) - y)``
+to the rates (zero on the constraint set, so the motion is unchanged there; off it a small
+departure decays like ``exp(-lambda t)``).  ``lambda`` is a concrete number, fixed when the field is built.
 """
 
 from __future__ import annotations
