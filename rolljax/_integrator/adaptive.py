@@ -39,6 +39,7 @@ interval (non-finite or very stiff rates), are NaN and their ``error`` is ``inf`
 
 from __future__ import annotations
 
+import math
 from typing import Any, Callable, NamedTuple
 
 import jax
@@ -140,6 +141,21 @@ class _Flat:
         return _tree.tree_unflatten(self.treedef, [p.reshape(s) for p, s in zip(parts, self.shapes)])
 
 
+@jax.custom_batching.custom_vmap
+def _any_member(flag: Array) -> Array:
+    """``flag`` (a bool); under ``jax.vmap``, whether it holds for any member of the batch, unbatched.
+
+    The predicate of the step loop's ``lax.cond``: unbatched, the ``cond`` stays a branch under ``vmap``
+    (instead of becoming a select that runs both sides), so a batch stops when its last member does.
+    """
+    return flag
+
+
+@_any_member.def_vmap
+def _any_member_batched(axis_size: int, in_batched: list[bool], flag: Array) -> tuple[Array, bool]:
+    return (jnp.any(flag, axis=0) if in_batched[0] else flag), False
+
+
 def _rms(x: Array) -> Array:
     return jnp.sqrt(jnp.mean(x * x))
 
@@ -215,8 +231,11 @@ def integrate_adaptive(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callabl
     h1 = jnp.where(big <= 1e-15, jnp.maximum(1e-6, h0 * 1e-3), (0.01 / jnp.where(big > 0, big, 1.0)) ** 0.2)
     h_start = jax.lax.stop_gradient(jnp.minimum(jnp.minimum(100 * h0, h1), 1.0))
 
-    def attempt(carry: tuple) -> tuple[tuple, tuple]:
-        tau, x, h, k1, first, err_old, rejected_last, n_acc, n_rej, err_sum, ok_all, stalled = carry
+    taus = jnp.arange(steps + 1, dtype=dtype) / steps
+    samples = taus[1:]
+
+    def attempt(carry: tuple) -> tuple:
+        tau, x, h, k1, first, err_old, rejected_last, n_acc, n_rej, err_sum, ok_all, stalled, dense = carry
         h = jnp.where(tau + 1.01 * h >= 1.0, 1.0 - tau, h)  # the last step ends at the end
         last = h >= 1.0 - tau
 
@@ -255,48 +274,59 @@ def integrate_adaptive(evaluate: Callable[[Array, PyTree], PyTree], rhs: Callabl
         err_sum = err_sum + jnp.where(accept, jnp.max(jnp.abs(local)), 0.0)
         ok_all = ok_all & jnp.where(accept, ok, True)
         stalled = stalled | (~accept & (h_next < 10 * eps))
+        # dense output: the samples in (tau, tau + h] of an accepted step, from its continuous extension
+        covered = accept & (samples > tau) & (samples <= tau_new)
         dx = x_new - x
         coefficients = jnp.stack([x, dx, h * k1 - dx, dx - h * ks[6] - (h * k1 - dx), h * (dense_weights @ ks)])
+        theta = jnp.where(covered, (samples - tau) / jnp.where(h > 0, h, 1.0), 0.0)
+        values = jax.vmap(_dense, (None, 0))(coefficients, theta), n_acc, n_rej, err_sum, ok_all
+        dense = _tree.tree_map(lambda new, old: jnp.where(covered.reshape(covered.shape + (1,) * (old.ndim - 1)),
+                                                          new, old), values, dense)
         err_old = jnp.where(accept, jnp.maximum(err, 1e-4), err_old)
-        carry = (tau_new, x_next, h_next, k_next, first_next, err_old, ~accept, n_acc, n_rej, err_sum, ok_all,
-                 stalled)
-        return carry, (tau_new, tau, h, coefficients, ok_all, n_acc, n_rej, err_sum)
+        return (tau_new, x_next, h_next, k_next, first_next, err_old, ~accept, n_acc, n_rej, err_sum, ok_all, stalled,
+                dense)
 
-    def skip(carry: tuple) -> tuple[tuple, tuple]:
-        tau, _, h, *_, n_acc, n_rej, err_sum, ok_all, _ = carry
-        return carry, (tau, tau, h, jnp.zeros((5, d), dtype), ok_all, n_acc, n_rej, err_sum)
+    def running(carry: tuple) -> Array:
+        tau, *_, n_acc, n_rej, _, _, stalled, _ = carry
+        return (tau < 1.0) & ~stalled & (n_acc + n_rej < max_steps)
 
-    def body(carry: tuple, _: None) -> tuple[tuple, tuple]:
-        done = (carry[0] >= 1.0) | carry[-1]
-        return jax.lax.cond(done, skip, attempt, carry)
+    def one(carry: tuple, _: None) -> tuple[tuple, None]:
+        live = running(carry)
 
+        def run(c: tuple) -> tuple:  # under vmap, a member that has finished keeps its carry
+            return _tree.tree_map(lambda u, v: jnp.where(live, u, v), attempt(c), c)
+
+        return jax.lax.cond(_any_member(live), run, lambda c: c, carry), None
+
+    def chunk(carry: tuple, _: None) -> tuple[tuple, None]:
+        return jax.lax.cond(_any_member(running(carry)), lambda c: jax.lax.scan(one, c, None, size)[0],
+                            lambda c: c, carry), None
+
+    # the attempts in chunks of about sqrt(max_steps): a chunk, and an attempt in it, runs while any member does
+    size = max(1, math.isqrt(max_steps - 1) + 1)
+    chunks = -(-max_steps // size)
     zero_int = jnp.zeros((), jnp.int32)
+    n = steps
+    dense0 = (jnp.full((n, d), jnp.nan, dtype), jnp.zeros((n,), jnp.int32), jnp.zeros((n,), jnp.int32),
+              jnp.full((n,), jnp.inf, dtype), jnp.ones((n,), bool))
     carry0 = (jnp.zeros((), dtype), x0, h_start, k0, out0, jnp.asarray(1e-4, dtype), jnp.zeros((), bool), zero_int,
-              zero_int, jnp.zeros((), dtype), jnp.ones((), bool), jnp.zeros((), bool))
-    final, (ends, starts, hs, coefficients, oks, accs, rejs, errs) = jax.lax.scan(body, carry0, None, max_steps)
+              zero_int, jnp.zeros((), dtype), jnp.ones((), bool), jnp.zeros((), bool), dense0)
+    final, _ = jax.lax.scan(chunk, carry0, None, chunks)
+    xs, accs, rejs, errs, oks = final[-1]
+    reached = jnp.isfinite(errs)
 
-    # dense output: each sample from the accepted step that covers it
-    taus = jnp.arange(steps + 1, dtype=dtype) / steps
-    index = jnp.searchsorted(ends, taus[1:], side="left")
-    reached = index < max_steps
-    k = jnp.minimum(index, max_steps - 1)
-    theta = jnp.where(reached, (taus[1:] - starts[k]) / jnp.where(hs[k] > 0, hs[k], 1.0), 0.0)
-    xs = jax.vmap(_dense)(coefficients[k], theta)
-    xs = jnp.where(reached[:, None], xs, jnp.nan)
     if project is not None:
-        xs = jax.vmap(put_back)(taus[1:], xs)
+        xs = jax.vmap(put_back)(samples, xs)
     xs = jnp.concatenate([x0[None], xs])
     times = span * taus
     states = jax.vmap(flat.unravel)(xs)
     outs = jax.vmap(evaluate)(times, states)
     start = jnp.ones((1,), bool)
-    reached_all = jnp.concatenate([start, reached])
-    ok_before = jnp.concatenate([start, oks[k] | ~reached])
-    ok = jnp.concatenate([ok_before[1:], start])
+    ok = jnp.concatenate([oks, start])
     total_acc, total_rej = final[7], final[8]
-    accepted = jnp.concatenate([zero_int[None], jnp.where(reached, accs[k], total_acc)])
-    rejected = jnp.concatenate([zero_int[None], jnp.where(reached, rejs[k], total_rej)])
-    error = jnp.where(reached_all, jnp.concatenate([jnp.zeros((1,), dtype), errs[k]]), jnp.inf)
+    accepted = jnp.concatenate([zero_int[None], jnp.where(reached, accs, total_acc)])
+    rejected = jnp.concatenate([zero_int[None], jnp.where(reached, rejs, total_rej)])
+    error = jnp.concatenate([jnp.zeros((1,), dtype), errs])
     return times, states, outs, ok, Stats(accepted, rejected, error)
 
 
