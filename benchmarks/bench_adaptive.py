@@ -5,13 +5,20 @@ v0 and start (as benchmarks/bench_batch.py), sigma(t) = 1 + 0.3 sin t, t in [0, 
 
 * rolljax's fixed RK4 (``roll(..., steps=30, substeps=k)``, 30 k steps);
 * rolljax's Dormand-Prince 5(4) (``roll(..., steps=30, rtol=r, atol=r)``), with ``max_steps`` first at 400
-  and then at the largest attempt count of the batch (under ``vmap`` every member runs ``max_steps``);
+  and then at the largest attempt count of the batch (the two should cost the same: a batch stops at its
+  slowest member);
 * diffrax's Tsit5 with its PID controller at the same rtol/atol, on the same vector field (rolljax's state
   rates), its samples by its dense output (``SaveAt(ts=...)``).
 
 Each is ``jax.jit(jax.vmap(...))`` of the states only.  The error is the largest over contacts and samples
 against the closed form (arc lengths by elliptic integrals, inverted by Newton's method).  Compile time is
 the first call less one run; run time the median of interleaved repeats.  ``--quick``: 100 contacts.
+
+``--cost``: instead, the cost of a batch of 64 contacts with the default ``max_steps`` (1000) against the
+same with ``max_steps`` at the batch's need and the slowest member alone, and the compile split (trace,
+lowering, XLA; ``jax.jit(f).trace(...).lower().compile()``) of one contact, fixed RK4 against the pair, for
+the states alone and for the whole trajectory; times are process CPU time (robust to other processes'
+load, as it counts this process's threads only).
 """
 
 from __future__ import annotations
@@ -61,13 +68,13 @@ def fixed(substeps):
                                                          SAMPLES, substeps).state))
 
 
-def adaptive(rtol, max_steps):
+def adaptive(rtol, max_steps, batched=True):
     def run(r, v, s):
         traj = rolljax.roll(examples.viviani_paraboloid(r, v), s, sigma_fn, DURATION, SAMPLES, rtol=rtol, atol=rtol,
                             max_steps=max_steps)
         return traj.state, traj.steps_accepted[-1] + traj.steps_rejected[-1]
 
-    return jax.jit(jax.vmap(run))
+    return jax.jit(jax.vmap(run) if batched else run)
 
 
 def with_diffrax(rtol):
@@ -99,11 +106,66 @@ def measure(fn, args, repeats):
     return out, max(first - run, 0.0), run
 
 
+def cpu_time(fn, args, repeats):
+    """(output, median process CPU time of a call after the first)."""
+    out = jax.block_until_ready(fn(*args))
+    runs = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        jax.block_until_ready(fn(*args))
+        runs.append(time.process_time() - t0)
+    return out, float(np.median(runs))
+
+
+def cost(repeats):
+    """Batch of 64 with max_steps 1000 vs at the need vs the slowest member alone; the compile split."""
+    inputs = tuple(jnp.asarray(x) for x in contacts(64))
+    print("| rtol | attempts (min-max) | batch 64, max_steps 1000 (ms) | batch 64, max_steps at need (ms) | ratio "
+          "| slowest member alone, max_steps 1000 (ms) |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for rtol in (1e-6, 1e-8, 1e-10, 1e-12):
+        out, t_default = cpu_time(adaptive(rtol, None), inputs, repeats)
+        need = int(np.max(out[1]))
+        _, t_need = cpu_time(adaptive(rtol, need), inputs, repeats)
+        slowest = int(np.argmax(out[1]))
+        _, t_one = cpu_time(adaptive(rtol, None, batched=False), tuple(x[slowest] for x in inputs), repeats)
+        print(f"| {rtol:.0e} | {int(np.min(out[1]))}-{need} | {t_default * 1e3:.2f} | {t_need * 1e3:.2f} | "
+              f"{t_default / t_need:.2f} | {t_one * 1e3:.2f} |", flush=True)
+    one = tuple(x[0] for x in inputs)
+    programs = {
+        "fixed RK4 (120 steps), states": lambda r, v, s: rolljax.roll(
+            examples.viviani_paraboloid(r, v), s, sigma_fn, DURATION, SAMPLES, 4).state,
+        "DP5 rtol 1e-8, states": lambda r, v, s: rolljax.roll(
+            examples.viviani_paraboloid(r, v), s, sigma_fn, DURATION, SAMPLES, rtol=1e-8).state,
+        "fixed RK4 (120 steps), trajectory": lambda r, v, s: rolljax.roll(
+            examples.viviani_paraboloid(r, v), s, sigma_fn, DURATION, SAMPLES, 4),
+        "DP5 rtol 1e-8, trajectory": lambda r, v, s: rolljax.roll(
+            examples.viviani_paraboloid(r, v), s, sigma_fn, DURATION, SAMPLES, rtol=1e-8),
+    }
+    print()
+    print("| one contact, CPU s | trace | lower | XLA | optimized HLO lines |")
+    print("| --- | --- | --- | --- | --- |")
+    for name, fn in programs.items():
+        t0 = time.process_time()
+        traced = jax.jit(fn).trace(*one)
+        t1 = time.process_time()
+        lowered = traced.lower()
+        t2 = time.process_time()
+        compiled = lowered.compile()
+        t3 = time.process_time()
+        print(f"| {name} | {t1 - t0:.2f} | {t2 - t1:.2f} | {t3 - t2:.2f} | {len(compiled.as_text().splitlines())} |",
+              flush=True)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="100 contacts instead of 1000")
+    parser.add_argument("--cost", action="store_true", help="batch cost against max_steps, and the compile split")
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
+    if args.cost:
+        cost(max(args.repeats, 15))
+        return
     n = 100 if args.quick else 1000
     radius, v0, start = contacts(n)
     inputs = tuple(jnp.asarray(x) for x in (radius, v0, start))

@@ -177,6 +177,38 @@ def test_batch_of_contacts_with_different_step_counts():
         assert np.max(np.abs(np.asarray(state) - exact)) < 1e-7  # dense output: 4th order, ~10x the step's
 
 
+def _decay(a, rtol, max_steps, calls=None):
+    """y' = -a y, y(0) = 1 on [0, 3], 4 samples, through the integrator itself; ``calls`` collects how many
+    states each evaluation of the right-hand side saw."""
+    def evaluate(t, y):
+        if calls is not None:
+            jax.debug.callback(lambda v: calls.append(np.size(v)), y)
+        return -a * y
+
+    tolerance = _adaptive.control(rtol, None, max_steps, jnp.float64)
+    _, states, _, _, stats = _adaptive.integrate_adaptive(evaluate, lambda k: k, jnp.ones(1), DURATION, 4, tolerance)
+    return states[:, 0], stats
+
+
+def test_a_batch_runs_the_attempts_of_its_slowest_member():
+    """Under vmap the step loop stops when the batch's last member does, not after max_steps (1000) attempts:
+    each member evaluates the rates 2 times for the starting step, 6 times per attempt of the slowest member and
+    once per sample. And vmap of grad (its cond's predicates are residuals of the forward pass): the closed form
+    y(T) = exp(-a T), dy/da = -T exp(-a T)."""
+    a = jnp.array([0.5, 2.0, 8.0])
+    calls = []
+    states, stats = jax.jit(jax.vmap(lambda a: _decay(a, 1e-6, _adaptive.MAX_STEPS, calls)))(a)
+    jax.block_until_ready(states)
+    attempts = np.asarray(stats.accepted[:, -1] + stats.rejected[:, -1])
+    assert len(set(attempts.tolist())) == 3 and attempts.max() < 50, attempts
+    assert sum(calls) == len(a) * (2 + 6 * attempts.max() + 5), (sum(calls), attempts)
+    np.testing.assert_allclose(states, np.exp(-np.outer(a, np.linspace(0.0, DURATION, 5))), rtol=0, atol=1e-6)
+    final = lambda a: _decay(a, 1e-10, _adaptive.MAX_STEPS)[0][-1]  # noqa: E731
+    value, slope = jax.jit(jax.vmap(jax.value_and_grad(final)))(a)
+    np.testing.assert_allclose(value, np.exp(-DURATION * np.asarray(a)), rtol=1e-8, atol=1e-11)
+    np.testing.assert_allclose(slope, -DURATION * np.exp(-DURATION * np.asarray(a)), rtol=1e-7, atol=1e-10)
+
+
 def test_grad_and_jacfwd_agree_with_each_other_and_with_finite_differences():
     """d(final state)/d(radius, duration) of example B at rtol 1e-12; the exact derivative in the duration is
     the state's rate sigma(T) / speed, which needs no finite difference."""

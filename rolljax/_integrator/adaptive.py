@@ -25,16 +25,19 @@ is chosen on values with no derivative (``lax.stop_gradient``): forward and reve
 differentiate the numerical solution on that sequence, so the two agree to rounding.
 
 **Dense output.**  Samples at ``duration * i / steps`` come from the pair's fourth-order continuous
-extension (Hairer's coefficients), evaluated after the steps for the steps that cover them; a
-drive with a ``project`` has every sample put back on its constraint set, and every accepted step
+extension (Hairer's coefficients), written by the accepted step that covers them, ``(tau, tau + h]``;
+a drive with a ``project`` has every sample put back on its constraint set, and every accepted step
 (its last stage is evaluated at the projected state, which keeps the FSAL property).
 
-**Bounded.**  At most ``max_steps`` attempts (accepted or rejected), in a ``lax.scan`` whose
-iterations after the end are skipped by a ``lax.cond``, so the solver jits, vmaps and
-differentiates in forward and reverse mode.  Under ``jax.vmap`` the ``cond`` becomes a select and
-every batch member runs all ``max_steps`` attempts: set it a little above the attempts reported.
-Samples not reached within ``max_steps``, or after the step size fell below ``10 eps`` of the
-interval (non-finite or very stiff rates), are NaN and their ``error`` is ``inf``.
+**Bounded.**  At most ``max_steps`` attempts (accepted or rejected), in a ``lax.scan`` over chunks of
+about ``sqrt(max_steps)`` attempts, itself a ``lax.scan``; each chunk and each attempt in it is a
+``lax.cond`` skipped once the end is reached, so the solver jits, vmaps and differentiates in forward
+and reverse mode, and costs the attempts it makes, not ``max_steps``.  Under ``jax.vmap`` the predicate
+of those ``cond`` is whether any member of the batch still runs (a ``custom_vmap`` rule reduces it over
+the batch), so they stay branches: a batch costs the attempts of its slowest member, and a member that
+has finished keeps its values (a select) while the others run.  Samples not reached within
+``max_steps``, or after the step size fell below ``10 eps`` of the interval (non-finite or very stiff
+rates), are NaN and their ``error`` is ``inf``.
 """
 
 from __future__ import annotations
