@@ -34,18 +34,17 @@ from .._contact.point import (
     AmbientContact,
     RelativeCurvature,
     Surface,
-    _ambient_geometry,
     _as_ambient_contact,
+    _chart_message,
     _contact_velocity,
     _frame_rotation,
-    _is_singular,
     _Local,
     _local,
     _relative_q,
     _singular_message,
 )
 from .._geometry.so3 import hat, rot_z
-from .._geometry.surface import coordinate_size, is_implicit, project, unit_normal
+from .._geometry.surface import coordinate_size, is_implicit, level, project, unit_normal
 from .._geometry.vector import cross, dot, norm
 from .._integrator.adaptive import control, raise_if_unfinished
 from .._integrator.fixed_step import solve
@@ -152,50 +151,91 @@ def _projector(fixed_surface: Surface, moving_surface: Surface, oa: int, ob: int
     return put_back
 
 
-def _check_start(fixed_surface: Surface, moving_surface: Surface, c: AmbientContact, ga: _Local, gb: _Local) -> None:
-    """Eager checks of an :class:`AmbientContact` start (tier 2); the messages name the argument."""
-    tol = 100.0 * float(np.sqrt(_checks.machine_eps(c.rotation.dtype)))
-    for surface, x, name in ((fixed_surface, c.point_fixed, "point_fixed"), (moving_surface, c.point_moving,
-                                                                              "point_moving")):
-        if is_implicit(surface):
-            value = float(np.asarray(surface.f(x)))
-            if not abs(value) <= tol:
-                raise ValueError(f"`contact0.{name}` = {np.asarray(x)} is not on its surface: f = {value:.3g} "
-                                 f"(expected |f| <= {tol:.1g}).")
-    r = np.asarray(c.rotation)
+class _Start(NamedTuple):
+    """What the eager start checks of a chart-free drive read, computed inside the drive's program."""
+
+    regular_fixed: Array  # () bool, A's chart or level set regular at the start
+    regular_moving: Array
+    level_fixed: Array  # (), f at A's start point on a level set (0 on a chart)
+    level_moving: Array
+    normal_fixed: Array  # (3,), A's normal out of A
+    normal_moving: Array  # (3,), B's normal into B, in B's coordinates
+    rel: RelativeCurvature
+
+
+def _start_values(fixed_surface: Surface, moving_surface: Surface, oa: int, ob: int, c0: AmbientContact) -> _Start:
+    """:class:`_Start` at the (unprojected) start ``c0``; traceable, so it runs inside the drive's program."""
+    ga = _local(fixed_surface, c0.point_fixed, oa, "fixed_surface")
+    gb = _local(moving_surface, c0.point_moving, ob, "moving_surface")
+
+    def f(surface: Surface, x: Array, name: str) -> Array:
+        return level(surface, name)(x).astype(x.dtype) if is_implicit(surface) else jnp.zeros((), x.dtype)
+
+    return _Start(ga.regular, gb.regular, f(fixed_surface, c0.point_fixed, "fixed_surface"),
+                  f(moving_surface, c0.point_moving, "moving_surface"), ga.frame[:, 2], gb.frame[:, 2],
+                  _relative_q(ga, gb, _frame_rotation(ga, gb, c0.rotation)))
+
+
+def _raise_at_start(fixed_surface: Surface, moving_surface: Surface, c0: AmbientContact, start: _Start,
+                    forward: bool) -> None:
+    """Eager checks of an :class:`AmbientContact` start (tier 2), in NumPy on :func:`_start_values`' output:
+    regular charts or level sets, the points on their surfaces, a rotation that makes the normals
+    coincide, and (``forward``) an invertible relative curvature.  The messages name the argument."""
+    if not _checks.is_concrete(c0, start):
+        return
+    points = (np.asarray(c0.point_fixed), np.asarray(c0.point_moving))
+    for surface, ok, x, name in ((fixed_surface, start.regular_fixed, points[0], "fixed_surface"),
+                                 (moving_surface, start.regular_moving, points[1], "moving_surface")):
+        if not bool(ok):
+            if is_implicit(surface):
+                raise ValueError(f"`{name}` is degenerate at x = {x}: grad f vanishes, so the normal is undefined "
+                                 "there.")
+            raise ValueError(_chart_message(name, x))
+    r = np.asarray(c0.rotation)
+    tol = 100.0 * float(np.sqrt(_checks.machine_eps(r.dtype)))
+    for surface, value, x, name in ((fixed_surface, start.level_fixed, points[0], "point_fixed"),
+                                    (moving_surface, start.level_moving, points[1], "point_moving")):
+        if is_implicit(surface) and not abs(float(value)) <= tol:
+            raise ValueError(f"`contact0.{name}` = {x} is not on its surface: f = {float(value):.3g} "
+                             f"(expected |f| <= {tol:.1g}).")
     off = float(np.max(np.abs(r.T @ r - np.eye(3))))
     if not off <= tol or not np.linalg.det(r) > 0:
         raise ValueError(f"`contact0.rotation` must be a rotation matrix (R^T R = I, det R = +1); "
                          f"max |R^T R - I| = {off:.3g}, det = {float(np.linalg.det(r)):.3g}.")
-    mismatch = float(np.linalg.norm(r @ np.asarray(gb.frame[:, 2]) - np.asarray(ga.frame[:, 2])))
+    n_a, n_b = np.asarray(start.normal_fixed), r @ np.asarray(start.normal_moving)
+    mismatch = float(np.linalg.norm(n_b - n_a))
     if not mismatch <= tol:
         raise ValueError(
             f"`contact0.rotation` does not make the normals coincide: |R n_B - n_A| = {mismatch:.3g} "
-            f"(n_A = {np.asarray(ga.frame[:, 2])}, out of A; R n_B = {r @ np.asarray(gb.frame[:, 2])}, B's normal "
-            "into B carried into A). Check the orientations and the rotation."
+            f"(n_A = {n_a}, out of A; R n_B = {n_b}, B's normal into B carried into A). Check the orientations and "
+            "the rotation."
         )
+    if forward and float(start.rel.rcond) <= _checks.epsilon(r.dtype):  # as _is_singular, in NumPy
+        raise ValueError(_singular_message(start.rel, "at the initial contact"))
 
 
-def ambient_start(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, oa: int,
-                  ob: int) -> AmbientContact:
-    """``contact0`` checked as the start of a chart-free drive (a two-chart :class:`~rolljax.ContactPoint`
-    is turned into an :class:`~rolljax.AmbientContact` by its pose); eagerly, also its values: the points
-    on their surfaces, the normals coincident, the relative curvature invertible."""
+def _as_start(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, oa: int,
+              ob: int) -> AmbientContact:
+    """``contact0`` as the start of a chart-free drive, its shapes checked (a two-chart
+    :class:`~rolljax.ContactPoint` is turned into an :class:`~rolljax.AmbientContact` by its pose)."""
     from .._contact.point import ContactPoint, contact_pose
 
     if isinstance(contact0, ContactPoint):
         rotation, _ = contact_pose(fixed_surface, moving_surface, contact0, fixed_orientation=oa,
                                    moving_orientation=ob)
         contact0 = AmbientContact(contact0.uv_fixed, contact0.uv_moving, rotation)
-    c0 = _as_ambient_contact(contact0, fixed_surface, moving_surface)
-    if _checks.is_concrete(c0):  # fail fast, before compiling anything long
-        ga0, gb0, rel0 = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
+    return _as_ambient_contact(contact0, fixed_surface, moving_surface)
+
+
+def ambient_start(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, oa: int,
+                  ob: int) -> AmbientContact:
+    """``contact0`` checked as the start of a chart-free drive (:func:`_as_start`); eagerly, also its values
+    (:func:`_raise_at_start`), computed by one small jitted program."""
+    c0 = _as_start(fixed_surface, moving_surface, contact0, oa, ob)
     # under an outer jit a constant start still gives traced geometry: nothing to check eagerly then
-    if _checks.is_concrete(c0) and _checks.is_concrete((ga0, gb0, rel0)):
-        _ambient_geometry(fixed_surface, moving_surface, c0, oa, ob, "contact0")  # regular charts
-        _check_start(fixed_surface, moving_surface, c0, ga0, gb0)
-        if bool(_is_singular(rel0)):
-            raise ValueError(_singular_message(rel0, "at the initial contact"))
+    if _checks.is_concrete(c0):
+        start = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
+        _raise_at_start(fixed_surface, moving_surface, c0, start, forward=True)
     return c0
 
 
@@ -241,30 +281,28 @@ def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: Ambi
     omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), dtype)
     slip_fn, slip_value = _checks.split_time_function(jnp.zeros(3) if slip is None else slip, "slip", (3,), dtype)
     max_steps, tolerances = split(control(rtol, atol, max_steps, dtype))
-    c0 = ambient_start(fixed_surface, moving_surface, contact0, oa, ob)
+    c0 = _as_start(fixed_surface, moving_surface, contact0, oa, ob)
     dtype = c0.rotation.dtype
     omega_value, slip_value = omega_value.astype(dtype), slip_value.astype(dtype)
-    motion = _checks.call_cached(_roll_ambient, tuple(range(8)), fixed_surface, moving_surface, omega_fn, slip_fn,
-                                 oa, ob, omega_coordinates == "fixed", (int(steps), int(substeps), max_steps), c0,
-                                 jnp.asarray(duration, dtype), omega_value, slip_value, tolerances)
+    # one program: the start's checks are computed with the motion and raised here (eager calls only)
+    motion, start = _checks.call_cached(_roll_ambient, tuple(range(8)), fixed_surface, moving_surface, omega_fn,
+                                        slip_fn, oa, ob, omega_coordinates == "fixed",
+                                        (int(steps), int(substeps), max_steps), c0, jnp.asarray(duration, dtype),
+                                        omega_value, slip_value, tolerances)
+    _raise_at_start(fixed_surface, moving_surface, c0, start, forward=True)
     _raise_if_unfinished(motion, max_steps, (fixed_surface, moving_surface), (oa, ob))
     _raise_if_bad(motion, (fixed_surface, moving_surface), (oa, ob))
     return motion
 
 
-@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3))
-def _start(fixed_surface: Surface, moving_surface: Surface, oa: int, ob: int,
-           c0: AmbientContact) -> tuple[_Local, _Local, RelativeCurvature]:
-    ga = _local(fixed_surface, c0.point_fixed, oa, "fixed_surface")
-    gb = _local(moving_surface, c0.point_moving, ob, "moving_surface")
-    return ga, gb, _relative_q(ga, gb, _frame_rotation(ga, gb, c0.rotation))
+_start = jax.jit(_start_values, static_argnums=(0, 1, 2, 3))
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7))
 def _roll_ambient(fixed_surface: Surface, moving_surface: Surface, omega_fn: Callable | None,
                   slip_fn: Callable | None, oa: int, ob: int, in_fixed: bool, steps: tuple,
                   c0: AmbientContact, duration: Array, omega_value: Array, slip_value: Array,
-                  tolerances: tuple | None = None) -> Motion:
+                  tolerances: tuple | None = None) -> tuple[Motion, _Start]:
     omega = time_function(omega_fn if omega_fn is not None else omega_value, "omega", (3,))
     slip = time_function(slip_fn if slip_fn is not None else slip_value, "slip", (3,))
     put_back = _projector(fixed_surface, moving_surface, oa, ob)
@@ -276,7 +314,7 @@ def _roll_ambient(fixed_surface: Surface, moving_surface: Surface, omega_fn: Cal
     times, (xa, xb, rotation), out, ok, stats = solve(evaluate, lambda o: o.rates, y0, duration, steps[0], steps[1],
                                                       _tolerance(steps, tolerances), project=put_back,
                                                       stage_ok=_stage_ok)
-    return _motion(times, rotation, out, ok, xa, xb, stats)
+    return _motion(times, rotation, out, ok, xa, xb, stats), _start_values(fixed_surface, moving_surface, oa, ob, c0)
 
 
 def _stage_ok(a: _Out, b: _Out) -> Array:
@@ -304,8 +342,9 @@ def _raise_if_bad(motion: Motion, surfaces: tuple, orientations: tuple[int, int]
         return
     raise_if_chart_singular(motion.time, motion.regular, motion.normal, motion.rotation, motion.coordinates_fixed,
                             motion.coordinates_moving, surfaces, orientations)
-    fields = (motion.rotation.reshape(len(motion.time), -1), motion.coordinates_fixed, motion.coordinates_moving)
-    bad = ~np.all(np.concatenate([np.isfinite(np.asarray(x)) for x in fields], axis=1), axis=1)
+    fields = (motion.rotation, motion.coordinates_fixed, motion.coordinates_moving)  # in NumPy: no program
+    bad = ~np.all(np.concatenate([np.isfinite(np.asarray(x)).reshape(len(motion.time), -1) for x in fields], axis=1),
+                  axis=1)
     if bad.any():
         i = int(np.argmax(bad))
         if i == 0:
@@ -358,30 +397,23 @@ def roll_along_ambient(fixed_surface: Surface, fixed_path: Callable[[Array], Arr
     check_steps(steps, substeps)
     max_steps, tolerances = split(control(rtol, atol, max_steps, jnp.result_type(float)))
     xb0 = _checks.check_array_shape(point_moving0, "uv_moving0", (coordinate_size(moving_surface),))
-    if np.shape(rotation0) == ():  # an angle from the kernel's tangent frames
-        angle = _checks.as_float_scalar(rotation0, "angle0")
-        xa0 = jnp.asarray(fixed_path(jnp.zeros((), angle.dtype)), angle.dtype)
-        rotation0 = _checks.call_cached(_pose_from_angle, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob,
-                                        xa0, xb0.astype(angle.dtype), angle)
-    r0 = _checks.check_array_shape(rotation0, "angle0", (3, 3))
+    from_angle = np.shape(rotation0) == ()  # an angle from the kernel's tangent frames, else B's rotation
+    r0 = _checks.as_float_scalar(rotation0, "angle0") if from_angle else _checks.check_array_shape(
+        rotation0, "angle0", (3, 3))
     dtype = jnp.result_type(xb0, r0)
     spin_fn, spin_value = _checks.split_time_function(spin, "spin", (), dtype)
     _tf(spin_fn if spin_fn is not None else spin_value, "spin", ())
-    if _checks.is_concrete(xb0, r0):
-        xa0 = jnp.asarray(fixed_path(jnp.zeros((), dtype)), dtype)
-        c0 = _as_ambient_contact(AmbientContact(xa0, xb0, r0), fixed_surface, moving_surface, "the start")
-        ga0, gb0, _ = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
-        _ambient_geometry(fixed_surface, moving_surface, c0, oa, ob, "contact0")
-        _check_start(fixed_surface, moving_surface, c0, ga0, gb0)
-    motion = _checks.call_cached(_roll_along_ambient, tuple(range(7)), fixed_surface, fixed_path, moving_surface,
-                                 spin_fn, oa, ob, (int(steps), int(substeps), max_steps), xb0.astype(dtype),
-                                 r0.astype(dtype), jnp.asarray(duration, dtype), spin_value, tolerances)
+    # one program: the start (B's rotation from an angle, the start's checks) is computed with the motion
+    motion, start, c0 = _checks.call_cached(_roll_along_ambient, tuple(range(8)), fixed_surface, fixed_path,
+                                            moving_surface, spin_fn, oa, ob, (int(steps), int(substeps), max_steps),
+                                            from_angle, xb0.astype(dtype), r0.astype(dtype),
+                                            jnp.asarray(duration, dtype), spin_value, tolerances)
+    _raise_at_start(fixed_surface, moving_surface, c0, start, forward=False)
     _raise_if_unfinished(motion, max_steps, (fixed_surface, moving_surface), (oa, ob))
     _raise_if_bad(motion, (fixed_surface, moving_surface), (oa, ob))
     return motion
 
 
-@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3))
 def _pose_from_angle(fixed_surface: Surface, moving_surface: Surface, oa: int, ob: int, xa: Array, xb: Array,
                      angle: Array) -> Array:
     ga = _local(fixed_surface, project(fixed_surface, xa, "fixed_surface"), oa, "fixed_surface")
@@ -389,12 +421,20 @@ def _pose_from_angle(fixed_surface: Surface, moving_surface: Surface, oa: int, o
     return ga.frame @ rot_z(angle) @ gb.frame.T
 
 
-@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6))
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7))
 def _roll_along_ambient(fixed_surface: Surface, fixed_path: Callable, moving_surface: Surface,
-                        spin_fn: Callable | None, oa: int, ob: int, steps: tuple, xb0: Array,
-                        r0: Array, duration: Array, spin_value: Array, tolerances: tuple | None = None) -> Motion:
+                        spin_fn: Callable | None, oa: int, ob: int, steps: tuple, from_angle: bool, xb0: Array,
+                        r0: Array, duration: Array, spin_value: Array, tolerances: tuple | None = None
+                        ) -> tuple[Motion, _Start, AmbientContact]:
+    """The chart-free ``roll_along``'s motion, its start's checks and its start (``r0`` an angle if ``from_angle``)."""
     spin = time_function(spin_fn if spin_fn is not None else spin_value, "spin", ())
     on_a = path_on_fixed(fixed_surface, fixed_path)
+    size = coordinate_size(fixed_surface)
+    xa0 = _checks.check_output_shape(fixed_path(jnp.zeros((), duration.dtype)), (size,), "fixed_path(t)")
+    xa0 = xa0.astype(duration.dtype)
+    if from_angle:
+        r0 = _pose_from_angle(fixed_surface, moving_surface, oa, ob, xa0, xb0, r0)
+    c0 = AmbientContact(xa0, xb0, r0)
 
     def evaluate(t: Array, y: tuple[Array, Array]) -> _Out:
         return along_evaluate(fixed_surface, on_a, moving_surface, oa, ob, t, y, spin(t))[0]
@@ -407,7 +447,8 @@ def _roll_along_ambient(fixed_surface: Surface, fixed_path: Callable, moving_sur
                                                   _tolerance(steps, tolerances), project=put_back,
                                                   stage_ok=_stage_ok)
     xa = jax.vmap(on_a)(times)
-    return _motion(times, rotation, out, ok, xa, xb, stats)
+    start = _start_values(fixed_surface, moving_surface, oa, ob, c0)
+    return _motion(times, rotation, out, ok, xa, xb, stats), start, c0
 
 
 def _motion(times: Array, rotation: Array, out: _Out, ok: Array, xa: Array, xb: Array, stats: tuple = ()) -> Motion:

@@ -53,13 +53,13 @@ from .. import _checks
 from .._contact.point import (
     AmbientContact,
     ContactPoint,
+    RelativeCurvature,
     Surface,
     _as_contact_point,
+    _chart_message,
     _check_surfaces,
     _contact_velocity,
     _dot2,
-    _geometry,
-    _is_singular,
     _Local,
     _local,
     _pose,
@@ -163,8 +163,9 @@ def _trajectory(times: Array, ys: Array, ga: _Local, gb: _Local, rates: _Rates, 
 
 def _first_bad_sample(traj: ForwardTrajectory) -> int | None:
     """Index of the first non-finite sample of a concrete trajectory, or None."""
-    fields = (traj.uv_fixed, traj.uv_moving, traj.angle[:, None], traj.rotation.reshape(len(traj.time), -1))
-    bad = ~np.all(np.concatenate([np.isfinite(np.asarray(x)) for x in fields], axis=1), axis=1)
+    fields = (traj.uv_fixed, traj.uv_moving, traj.angle, traj.rotation)  # in NumPy: no program
+    bad = ~np.all(np.concatenate([np.isfinite(np.asarray(x)).reshape(len(traj.time), -1) for x in fields], axis=1),
+                  axis=1)
     return int(np.argmax(bad)) if bad.any() else None
 
 
@@ -267,21 +268,38 @@ def roll_forward(fixed_surface: Surface, moving_surface: Surface, contact0: Cont
                             substeps=substeps, slip=slip, rtol=rtol, atol=atol, max_steps=max_steps)
     check_steps(steps, substeps)
     c0 = _as_contact_point(contact0)
-    y0 = jnp.concatenate([c0.uv_fixed, c0.uv_moving, c0.angle[None]])
-    max_steps, tolerances = split(control(rtol, atol, max_steps, y0.dtype))
-    omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), y0.dtype)
-    slip_fn, slip_value = _checks.split_time_function(jnp.zeros(3) if slip is None else slip, "slip", (3,), y0.dtype)
-    if _checks.is_concrete(c0):  # fail fast, before compiling the integrator
-        _, ga0, gb0 = _geometry(fixed_surface, moving_surface, c0, oa, ob)
-        rel0 = _relative(ga0, gb0, c0.angle)
-        if _checks.is_concrete(rel0) and bool(_is_singular(rel0)):
-            raise ValueError(_singular_message(rel0, "at the initial contact"))
-    traj = _checks.call_cached(_roll_forward, tuple(range(9)) + (13,), fixed_surface, moving_surface, omega_fn,
-                               slip_fn, oa, ob, omega_coordinates == "fixed", int(steps), int(substeps), y0,
-                               jnp.asarray(duration, y0.dtype), omega_value, slip_value, max_steps, tolerances)
+    dtype = c0.angle.dtype
+    max_steps, tolerances = split(control(rtol, atol, max_steps, dtype))
+    omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), dtype)
+    slip_fn, slip_value = _checks.split_time_function(np.zeros(3) if slip is None else slip, "slip", (3,), dtype)
+    # one program: the start's checks are computed with the motion and raised here (eager calls only)
+    traj, start = _checks.call_cached(_roll_forward, tuple(range(9)) + (13,), fixed_surface, moving_surface, omega_fn,
+                                      slip_fn, oa, ob, omega_coordinates == "fixed", int(steps), int(substeps), c0,
+                                      jnp.asarray(duration, dtype), omega_value, slip_value, max_steps, tolerances)
+    _raise_at_start(start, c0.uv_fixed, c0.uv_moving, forward=True)
     _raise_if_unfinished(traj, max_steps, (fixed_surface, moving_surface), (oa, ob))
     _raise_if_not_finite(traj, True, (fixed_surface, moving_surface), (oa, ob))
     return traj
+
+
+def _start(ga: _Local, gb: _Local, angle: Array) -> tuple[Array, Array, RelativeCurvature]:
+    """Inside the drive's program: what :func:`_raise_at_start` checks at the start."""
+    return ga.regular, gb.regular, _relative(ga, gb, angle)
+
+
+def _raise_at_start(start: tuple, uv_fixed: Array, uv_moving: Array, forward: bool) -> None:
+    """Eager: raise at a singular chart at the start, and for ``roll_forward`` at a singular relative curvature.
+
+    ``start`` is :func:`_start`'s output from the drive's program, read with NumPy (no further program).
+    """
+    if not _checks.is_concrete(start):
+        return
+    regular_a, regular_b, rel = start
+    for ok, name, uv in ((regular_a, "fixed_surface", uv_fixed), (regular_b, "moving_surface", uv_moving)):
+        if not bool(ok):
+            raise ValueError(_chart_message(name, uv))
+    if forward and float(rel.rcond) <= _checks.epsilon(rel.rcond.dtype):  # as _is_singular, in NumPy
+        raise ValueError(_singular_message(rel, "at the initial contact"))
 
 
 def _raise_if_unfinished(traj: ForwardTrajectory, max_steps: int | None, surfaces: tuple,
@@ -305,9 +323,10 @@ def forward_evaluate(fixed_surface: Surface, moving_surface: Surface, oa: int, o
 # omega and slip functions, orientations, steps), so that new starts, durations or constants reuse it.
 @functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7, 8, 13))
 def _roll_forward(fixed_surface: Surface, moving_surface: Surface, omega_fn: Callable | None,
-                  slip_fn: Callable | None, oa: int, ob: int, in_fixed: bool, steps: int, substeps: int, y0: Array,
-                  duration: Array, omega_value: Array, slip_value: Array, max_steps: int | None = None,
-                  tolerances: tuple | None = None) -> ForwardTrajectory:
+                  slip_fn: Callable | None, oa: int, ob: int, in_fixed: bool, steps: int, substeps: int,
+                  c0: ContactPoint, duration: Array, omega_value: Array, slip_value: Array,
+                  max_steps: int | None = None, tolerances: tuple | None = None) -> tuple[ForwardTrajectory, tuple]:
+    y0 = jnp.concatenate([c0.uv_fixed, c0.uv_moving, c0.angle[None]])
     omega = time_function(omega_fn if omega_fn is not None else omega_value, "omega", (3,))
     slip = time_function(slip_fn if slip_fn is not None else slip_value, "slip", (3,))
 
@@ -317,7 +336,8 @@ def _roll_forward(fixed_surface: Surface, moving_surface: Surface, omega_fn: Cal
 
     times, ys, (rates, ga, gb), ok, stats = solve(evaluate, lambda out: _as_rhs(out[0], True), y0, duration,
                                                   steps, substeps, joined(max_steps, tolerances), stage_ok=_stage_ok)
-    return _trajectory(times, ys, ga, gb, rates, ok, stats)
+    _, ga0, gb0 = evaluate(jnp.zeros((), y0.dtype), y0)
+    return _trajectory(times, ys, ga, gb, rates, ok, stats), _start(ga0, gb0, c0.angle)
 
 
 def _raise_if_not_finite(traj: ForwardTrajectory, forward: bool, surfaces: tuple, orientations: tuple[int, int]
@@ -466,14 +486,13 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
     angle0 = _checks.as_float_scalar(angle0, "angle0")
     dtype = jnp.result_type(uv_b0, angle0)
 
-    y0 = jnp.concatenate([uv_b0.astype(dtype), angle0.astype(dtype)[None]])
     max_steps, tolerances = split(control(rtol, atol, max_steps, dtype))
-    if _checks.is_concrete(y0):  # fail fast on a singular chart, before compiling the integrator
-        _geometry(fixed_surface, moving_surface, ContactPoint(path(jnp.zeros((), dtype)), y0[:2], y0[2]), oa, ob)
     spin_fn, spin_value = _checks.split_time_function(spin, "spin", (), dtype)
-    traj = _checks.call_cached(_roll_along, tuple(range(8)) + (11,), fixed_surface, fixed_path, moving_surface,
-                               spin_fn, oa, ob, int(steps), int(substeps), y0, jnp.asarray(duration, dtype), spin_value,
-                               max_steps, tolerances)
+    traj, start = _checks.call_cached(_roll_along, tuple(range(8)) + (12,), fixed_surface, fixed_path, moving_surface,
+                                      spin_fn, oa, ob, int(steps), int(substeps), uv_b0, angle0,
+                                      jnp.asarray(duration, dtype), spin_value, max_steps, tolerances)
+    if _checks.is_concrete(start):
+        _raise_at_start(start, np.asarray(traj.uv_fixed)[0], uv_b0, forward=False)
     _raise_if_unfinished(traj, max_steps, (fixed_surface, moving_surface), (oa, ob))
     _raise_if_not_finite(traj, False, (fixed_surface, moving_surface), (oa, ob))
     return traj
@@ -481,13 +500,16 @@ def roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], mov
 
 # Jitted once per (surfaces, path, spin function, orientations, steps): repeated eager calls with
 # new starts, durations or numeric spins reuse the compilation.
-@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7, 11))
+@functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7, 12))
 def _roll_along(fixed_surface: Surface, fixed_path: Callable[[Array], Array], moving_surface: Surface,
-                spin_fn: Callable | None, oa: int, ob: int, steps: int, substeps: int, y0: Array, duration: Array,
-                spin_value: Array, max_steps: int | None = None, tolerances: tuple | None = None) -> ForwardTrajectory:
+                spin_fn: Callable | None, oa: int, ob: int, steps: int, substeps: int, uv_moving0: Array,
+                angle0: Array, duration: Array, spin_value: Array, max_steps: int | None = None,
+                tolerances: tuple | None = None) -> tuple[ForwardTrajectory, tuple]:
+    y0 = jnp.concatenate([uv_moving0.astype(duration.dtype), angle0.astype(duration.dtype)[None]])
     spin = spin_fn if spin_fn is not None else spin_value
     _, _, path, evaluate = _along_problem(fixed_surface, fixed_path, moving_surface, spin, oa, ob)
     times, ys, (rates, ga, gb), ok, stats = solve(evaluate, lambda out: _as_rhs(out[0], False), y0, duration,
                                                   steps, substeps, joined(max_steps, tolerances), stage_ok=_stage_ok)
     full = jnp.concatenate([jax.vmap(path)(times), ys], axis=1)
-    return _trajectory(times, full, ga, gb, rates, ok, stats)
+    _, ga0, gb0 = evaluate(jnp.zeros((), y0.dtype), y0)
+    return _trajectory(times, full, ga, gb, rates, ok, stats), _start(ga0, gb0, y0[2])
