@@ -17,10 +17,12 @@ import jax
 import numpy as np
 
 from . import __version__, examples, plot
+from ._export_cache import cached_call
 from ._fit import fit
 from ._progress import progress as _progress
 
 _PAPER = dict(disk_radius=1.0, curvature=0.5, cylinder_radius=1.0, v0=0.5, duration=3.0, steps=300, substeps=4)
+_TRACED = {"dir": None}  # where _own_process keeps traced programs (jax.export), None: not kept
 _CHECK_STEPS = 400  # roll_along steps (2 substeps each) of the design check's partner curve
 _DESIGN = """A ball of radius 1 rolls without spin (kg' = kg) around a closed loop on the plane z = 0 and must come
 back turned by 90 degrees about the vertical. The loop is a Bezier path of degree 7 from the origin back
@@ -43,7 +45,13 @@ def _paper(args, out) -> examples.PaperExamples:
     p, maxima = _PAPER, lambda e: [f"{np.max(x):.2e}" for x in (e.frame, e.gap, e.slip)]
     print(f"rolljax {__version__}: Section V of Cui and Dai, IEEE T-RO 26(2), 2010, recomputed by autodiff (float64)",
           file=out)
-    a, b = ex = jax.jit(lambda: examples.paper_examples(**p))()  # one program compiles faster than op by op
+
+    def program():  # one program, the examples and the figure's arrays: one trace (kept by _own_process's cache)
+        ex, radius = examples.paper_examples(**p), p["cylinder_radius"]
+        return ex, None if args.no_figure else plot._paper_geometry(ex.viviani.trajectory, radius, p["v0"])
+
+    ex, geometry = jax.device_get(cached_call(program, _TRACED["dir"], "paper", p, args.no_figure))  # NumPy now
+    a, b = ex
     kin, cf, ts = b.kinematics, b.closed_form, [f"{float(t):.1f}" for t in b.time]
     motion = f"t in [0, {p['duration']}] ({p['steps']} RK4 steps x {p['substeps']})"
     print(f"\n== V-A. Disk of radius R = {p['disk_radius']} rolling upright on a plane circle of curvature "
@@ -85,8 +93,7 @@ def _paper(args, out) -> examples.PaperExamples:
     for key, value in ex.summary().items():
         print(f"  {key:28s} {value:.2e}", file=out)
     if not args.no_figure:
-        _write_figure(out, args.out, "rolljax_paper.png", lambda path: plot.paper_figure(
-            path, b.trajectory, p["cylinder_radius"], p["v0"]))
+        _write_figure(out, args.out, "rolljax_paper.png", lambda path: plot._draw_paper_figure(path, geometry))
     return ex
 
 
@@ -166,7 +173,8 @@ def run(argv: Sequence[str], out=None):
 
 def _own_process(no_cache: bool) -> None:
     """Before ``main``'s first computation: float64; XLA's classic CPU emitters unless ``XLA_FLAGS`` chooses (they
-    compile rolljax's programs about twice as fast, same results); JAX's persistent cache (see the epilog)."""
+    compile rolljax's programs about twice as fast, same results); JAX's persistent cache (see the epilog), which
+    also keeps ``rolljax paper``'s traced program (:mod:`rolljax._export_cache`)."""
     if "xla_cpu_use_fusion_emitters" not in (flags := os.environ.get("XLA_FLAGS", "")):
         os.environ["XLA_FLAGS"] = f"{flags} --xla_cpu_use_fusion_emitters=false".strip()
     cache = os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "rolljax", "jax")
@@ -174,6 +182,7 @@ def _own_process(no_cache: bool) -> None:
                        ("compilation_cache_dir", jax.config.jax_compilation_cache_dir or cache),
                        ("persistent_cache_min_compile_time_secs", 0.0)):
         jax.config.update("jax_" + key, value)
+    _TRACED["dir"] = None if no_cache else jax.config.jax_compilation_cache_dir
 
 
 def main(argv: Sequence[str] | None = None) -> int:

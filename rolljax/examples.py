@@ -350,9 +350,10 @@ class VivianiExample(NamedTuple):
     rolling: RollingErrors
 
 
-def _relative(a: Array, b: Array) -> Array:
-    """The largest ``|a - b| / max(|b|, 1)``: relative for large ``b``, absolute near 0."""
-    return jnp.max(jnp.abs(a - b) / jnp.maximum(jnp.abs(b), 1.0))
+def _relative(a: Array, b: Array) -> float:
+    """The largest ``|a - b| / max(|b|, 1)``: relative for large ``b``, absolute near 0 (NumPy: no program)."""
+    a, b = np.asarray(a), np.asarray(b)
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1.0)))
 
 
 class PaperExamples(NamedTuple):
@@ -377,17 +378,17 @@ class PaperExamples(NamedTuple):
         numbers = {
             "A omega vs corrected": _relative(a.omega, a.omega_closed_form),
             "A omega vs printed (20)": _relative(a.omega, a.omega_printed),
-            "A slip (16)": jnp.max(a.rolling.slip),
-            "A slip (20)": jnp.max(a.rolling_printed.slip),
+            "A slip (16)": np.max(a.rolling.slip),
+            "A slip (20)": np.max(a.rolling_printed.slip),
             "B speed": _relative(fixed.speed, cf.speed_fixed),
             "B speed vs printed (26)": _relative(fixed.speed, cf.speed_fixed_printed),
-            "B invariants L": _relative(jnp.stack([fixed.kg, fixed.kn, fixed.tau_g]),
-                                        jnp.stack([cf.kg, cf.kn, cf.tau_g])),
-            "B invariants L'": _relative(jnp.stack([moving.kg, moving.kn, moving.tau_g]),
-                                         jnp.stack([cf.kg_moving, cf.kn_moving, cf.tau_g_moving])),
+            "B invariants L": _relative(np.stack([fixed.kg, fixed.kn, fixed.tau_g]),
+                                        np.stack([cf.kg, cf.kn, cf.tau_g])),
+            "B invariants L'": _relative(np.stack([moving.kg, moving.kn, moving.tau_g]),
+                                         np.stack([cf.kg_moving, cf.kn_moving, cf.tau_g_moving])),
             "B omega": _relative(kin.omega_contact, cf.omega_contact),
-            "B slip (16)": jnp.max(b.rolling.slip),
-            "B frame (16)": jnp.max(b.rolling.frame),
+            "B slip (16)": np.max(b.rolling.slip),
+            "B frame (16)": np.max(b.rolling.frame),
         }
         return {key: float(value) for key, value in numbers.items()}
 

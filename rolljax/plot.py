@@ -18,9 +18,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import surfaces
+from . import _checks, surfaces
 from ._geometry.curve import Curve
-from ._geometry.frame import frame_and_invariants
+from ._geometry.frame import Frame, frame_and_invariants
 from ._trajectories.types import Trajectory
 from .examples import PlateBall, PlateBallCheck, viviani_paraboloid
 
@@ -51,17 +51,55 @@ def figure_3d(figsize: tuple[float, float] = (6.0, 5.0)):
     return fig, ax
 
 
+def _patch_points(surface: Callable, box: jax.Array, n: int) -> jax.Array:
+    """``(n, n, 3)``: ``surface`` on an ``n x n`` grid of ``box = (u0, u1, v0, v1)``; traceable."""
+    u = jnp.linspace(box[0], box[1], n)
+    v = jnp.linspace(box[2], box[3], n)
+    uu, vv = jnp.meshgrid(u, v, indexing="ij")
+    return jax.vmap(jax.vmap(lambda a, b: surface(jnp.stack([a, b]))))(uu, vv)
+
+
+# compiled once per (surface, n): a new box (the same surface elsewhere) reuses the program
+_patch_points_jit = jax.jit(_patch_points, static_argnums=(0, 2))
+
+
+def _draw_patch(ax, pts: np.ndarray, pose: tuple[Any, Any] | None, **kwargs):
+    """Draw the grid ``pts`` ``(n, m, 3)``, moved by ``pose``, with ``plot_surface``."""
+    shape = pts.shape
+    pts = _apply(pose, np.asarray(pts).reshape(-1, 3)).reshape(shape)
+    style = {"alpha": 0.35, "linewidth": 0, "antialiased": True} | kwargs
+    return ax.plot_surface(pts[..., 0], pts[..., 1], pts[..., 2], **style)
+
+
 def surface_patch(ax, surface: Callable, u_range: Sequence[float], v_range: Sequence[float], n: int = 30,
                   pose: tuple[Any, Any] | None = None, **kwargs):
     """Draw ``surface`` over ``u_range x v_range`` (each ``(lo, hi)``), optionally moved by
     ``pose = (rotation, translation)`` (``x_A = R x_B + T``).  ``kwargs`` go to ``plot_surface``."""
-    u = jnp.linspace(u_range[0], u_range[1], n)
-    v = jnp.linspace(v_range[0], v_range[1], n)
-    uu, vv = jnp.meshgrid(u, v, indexing="ij")
-    pts = np.asarray(jax.vmap(jax.vmap(lambda a, b: surface(jnp.stack([a, b]))))(uu, vv))
-    pts = _apply(pose, pts.reshape(-1, 3)).reshape(n, n, 3)
-    style = {"alpha": 0.35, "linewidth": 0, "antialiased": True} | kwargs
-    return ax.plot_surface(pts[..., 0], pts[..., 1], pts[..., 2], **style)
+    box = np.array([u_range[0], u_range[1], v_range[0], v_range[1]], dtype=float)
+    pts = np.asarray(_checks.call_cached(_patch_points_jit, (0, 2), surface, box, int(n)))
+    return _draw_patch(ax, pts, pose, **kwargs)
+
+
+def _curve_frames(curve: Curve, ts: jax.Array) -> Frame:
+    """The Darboux frames of ``curve`` at the parameters ``ts`` ``(n,)``, stacked; traceable."""
+    return jax.vmap(lambda t: frame_and_invariants(curve, t)[0])(ts)
+
+
+_curve_frames_jit = jax.jit(_curve_frames, static_argnums=0)  # once per (curve, number of parameters)
+
+
+def _draw_curve(ax, frame: Frame, n_frames: int, scale: float, pose: tuple[Any, Any] | None, **kwargs):
+    """Draw the points of ``frame`` (stacked, NumPy) and ``n_frames`` of its frames, moved by ``pose``."""
+    pts = _apply(pose, np.asarray(frame.point))
+    style = {"color": "k", "linewidth": 2.0} | kwargs
+    (line,) = ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], **style)
+    if n_frames:
+        idx = np.linspace(0, len(pts) - 1, n_frames).round().astype(int)
+        R = np.eye(3) if pose is None else np.asarray(pose[0])
+        for vecs, color in zip((frame.e1, frame.e2, frame.e3), FRAME_COLORS):
+            d = np.asarray(vecs)[idx] @ R.T * scale
+            ax.quiver(pts[idx, 0], pts[idx, 1], pts[idx, 2], d[:, 0], d[:, 1], d[:, 2], color=color, linewidth=1.5)
+    return line
 
 
 def curve_with_frames(ax, curve: Curve, ts: Sequence[float] | jax.Array, n_frames: int = 0, scale: float = 0.3,
@@ -69,20 +107,12 @@ def curve_with_frames(ax, curve: Curve, ts: Sequence[float] | jax.Array, n_frame
     """Draw ``curve`` at parameters ``ts`` and its Darboux frames at ``n_frames`` of them.
 
     ``e1`` red, ``e2`` green, ``e3`` blue, each of length ``scale``.  With ``pose``
-    the curve (and its frames) are moved to A's coordinates.  Returns the line.
+    the curve (and its frames) are moved to A's coordinates.  Returns the line.  The frames are
+    computed by one program per (curve, number of parameters), compiled at the first call.
     """
-    ts = jnp.asarray(ts)
-    frame, _ = jax.jit(jax.vmap(lambda t: frame_and_invariants(curve, t)))(ts)
-    pts = _apply(pose, np.asarray(frame.point))
-    style = {"color": "k", "linewidth": 2.0} | kwargs
-    (line,) = ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], **style)
-    if n_frames:
-        idx = np.linspace(0, len(ts) - 1, n_frames).round().astype(int)
-        R = np.eye(3) if pose is None else np.asarray(pose[0])
-        for vecs, color in zip((frame.e1, frame.e2, frame.e3), FRAME_COLORS):
-            d = np.asarray(vecs)[idx] @ R.T * scale
-            ax.quiver(pts[idx, 0], pts[idx, 1], pts[idx, 2], d[:, 0], d[:, 1], d[:, 2], color=color, linewidth=1.5)
-    return line
+    ts = ts if isinstance(ts, jax.Array) else np.asarray(ts, dtype=float)
+    frame = jax.device_get(_checks.call_cached(_curve_frames_jit, (0,), curve, ts))
+    return _draw_curve(ax, frame, n_frames, scale, pose, **kwargs)
 
 
 def set_equal_aspect(ax) -> None:
@@ -169,6 +199,30 @@ def animate(path: str, trajectory, fixed_surface: Callable, fixed_range, moving_
     return path
 
 
+def _paper_geometry(trajectory: Trajectory, cylinder_radius: float | jax.Array, v0: float | jax.Array) -> dict:
+    """Everything :func:`paper_figure` draws, as arrays (traceable: the CLI computes it in its one program)."""
+    traj, contact = trajectory, viviani_paraboloid(cylinder_radius, v0)
+    cylinder, paraboloid = surfaces.cylinder(cylinder_radius), surfaces.paraboloid(1.0, 1.0)
+    r = jnp.asarray(cylinder_radius, traj.time.dtype)
+    two_pi = 2 * jnp.pi * jnp.ones_like(r)
+    rolled = jnp.linspace(traj.state[0, 0], traj.state[-1, 0], 60)
+    samples = (0, len(traj.time) // 2, len(traj.time) - 1)
+    u = traj.state[jnp.array(samples), 1]
+    b_patches = jax.vmap(lambda c: _patch_points(paraboloid, jnp.stack([c - 0.6, c + 0.6, v0 - 0.6, v0 + 0.6]), 15))(u)
+    b_curves = jax.vmap(lambda c: _curve_frames(contact.moving, jnp.linspace(c - 0.6, c + 0.6, 30)))(u)
+    return dict(
+        a_patch=_patch_points(cylinder, jnp.stack([0.0 * r, two_pi, -2.2 * r, 2.2 * r]), 30),
+        a_patch_near=_patch_points(cylinder, jnp.stack([0.0 * r, two_pi, -0.5 + 0.0 * r, 2.5 + 0.0 * r]), 30),
+        viviani=_curve_frames(contact.fixed, jnp.linspace(0.0, 4 * jnp.pi, 200)),
+        rolled=_curve_frames(contact.fixed, rolled), b_patches=b_patches, b_curves=b_curves,
+        times=traj.time[jnp.array(samples)], rotations=traj.rotation[jnp.array(samples)],
+        translations=traj.translation[jnp.array(samples)],
+    )
+
+
+_paper_geometry_jit = jax.jit(_paper_geometry)
+
+
 def paper_figure(path: str, trajectory: Trajectory, cylinder_radius: float = 1.0, v0: float = 0.5) -> str:
     """``rolljax paper``'s figure of Sec. V-B: A with L and its Darboux frames, and B at three times of the roll.
 
@@ -182,33 +236,33 @@ def paper_figure(path: str, trajectory: Trajectory, cylinder_radius: float = 1.0
     Returns:
         ``path``.
     """
+    return _draw_paper_figure(path, jax.device_get(_paper_geometry_jit(trajectory, cylinder_radius, v0)))
+
+
+def _draw_paper_figure(path: str, g: dict) -> str:
+    """:func:`paper_figure` from :func:`_paper_geometry`'s arrays (NumPy): no computation left but drawing."""
     _, plt = _mpl()
     from matplotlib.lines import Line2D
     from matplotlib.ticker import MaxNLocator
 
-    traj, contact = trajectory, viviani_paraboloid(cylinder_radius, v0)
-    cylinder = surfaces.cylinder(cylinder_radius)
     fig = plt.figure(figsize=(12, 5.5))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
-    surface_patch(ax, cylinder, (0, 2 * np.pi), (-2.2 * cylinder_radius, 2.2 * cylinder_radius), color="tab:gray")
-    curve_with_frames(ax, contact.fixed, jnp.linspace(0, 4 * np.pi, 200), color="k", linewidth=1.0,
-                      label="Viviani's curve")
-    rolled = jnp.linspace(traj.state[0, 0], traj.state[-1, 0], 60)
-    curve_with_frames(ax, contact.fixed, rolled, n_frames=5, scale=0.4, color="tab:orange",
-                      label="L (contact path on A)")
+    _draw_patch(ax, g["a_patch"], None, color="tab:gray")
+    _draw_curve(ax, g["viviani"], 0, 0.3, None, color="k", linewidth=1.0, label="Viviani's curve")
+    _draw_curve(ax, g["rolled"], 5, 0.4, None, color="tab:orange", label="L (contact path on A)")
     arrows = [Line2D([], [], color=c, lw=2, label=name) for c, name in zip(FRAME_COLORS, (
         "e1: tangent of L", "e2 = e3 x e1", "e3: normal of A"))]
     ax.legend(handles=ax.get_legend_handles_labels()[0] + arrows, loc="upper left", fontsize=8)
     ax.set_title("A: cylinder, Viviani curve L and Darboux frames")
     ax2 = fig.add_subplot(1, 2, 2, projection="3d")
-    surface_patch(ax2, cylinder, (0, 2 * np.pi), (-0.5, 2.5), color="tab:gray")
-    curve_with_frames(ax2, contact.fixed, rolled, color="tab:orange", label="L (contact path on A)")
-    for k, color in zip((0, len(traj.time) // 2, len(traj.time) - 1), ("tab:blue", "tab:purple", "tab:red")):
-        pose, u = (traj.rotation[k], traj.translation[k]), float(traj.state[k, 1])
-        surface_patch(ax2, surfaces.paraboloid(1.0, 1.0), (u - 0.6, u + 0.6), (v0 - 0.6, v0 + 0.6), n=15,
-                      pose=pose, color=color, alpha=0.3)
-        curve_with_frames(ax2, contact.moving, jnp.linspace(u - 0.6, u + 0.6, 30), pose=pose, color=color,
-                          linewidth=1.5, label=f"L' on B at t = {float(traj.time[k]):.1f}")
+    _draw_patch(ax2, g["a_patch_near"], None, color="tab:gray")
+    _draw_curve(ax2, g["rolled"], 0, 0.3, None, color="tab:orange", label="L (contact path on A)")
+    for k, color in enumerate(("tab:blue", "tab:purple", "tab:red")):
+        pose = (g["rotations"][k], g["translations"][k])
+        _draw_patch(ax2, g["b_patches"][k], pose, color=color, alpha=0.3)
+        curve = Frame(*(x[k] for x in g["b_curves"]))
+        _draw_curve(ax2, curve, 0, 0.3, pose, color=color, linewidth=1.5,
+                    label=f"L' on B at t = {float(g['times'][k]):.1f}")
     ax2.set_title("B (paraboloid patch near the contact) at three times")
     ax2.legend(loc="upper left", fontsize=8)
     for axes in (ax, ax2):

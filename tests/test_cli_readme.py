@@ -8,6 +8,7 @@ import re
 import subprocess
 import sys
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -218,3 +219,37 @@ def test_readme_commands():
     assert bash[0].strip() == 'python -m pip install -e ".[plot]" && rolljax paper'
     assert bash[1].strip() == 'python -m pip install -e ".[test]" && python -m pytest'
     assert bash[1].strip() in (ROOT / ".ci" / "run").read_text()
+
+
+def test_traced_program_kept_between_processes(tmp_path):
+    """The console commands' cache of traced programs (`rolljax._export_cache.cached_call`): the first call traces
+    and keeps the program in a file; a later call with the same key runs the kept program without tracing (the
+    function is not called); other options are another file; an unreadable file is traced and written again."""
+    from rolljax import _export_cache
+
+    calls = []
+
+    def program():  # a new function per call, as in a new process (jax.jit keeps a trace per function)
+        def fn():
+            calls.append(1)
+            x = jnp.linspace(0.0, 1.0, 5)
+            return {"sin": jnp.sin(x), "pair": (jnp.sum(x), None)}
+
+        return fn
+
+    expected = np.sin(np.linspace(0.0, 1.0, 5))
+    first = _export_cache.cached_call(program(), str(tmp_path), "small", 1)
+    kept = list(tmp_path.glob("small-*.jax_exported"))
+    assert calls == [1] and len(kept) == 1
+    again = _export_cache.cached_call(program(), str(tmp_path), "small", 1)
+    assert calls == [1]  # read back, not traced
+    for result in (first, again):
+        np.testing.assert_allclose(result["sin"], expected, rtol=1e-15)
+        assert float(result["pair"][0]) == 2.5 and result["pair"][1] is None
+    _export_cache.cached_call(program(), str(tmp_path), "small", 2)
+    assert calls == [1, 1] and len(list(tmp_path.glob("small-*.jax_exported"))) == 2
+    kept[0].write_bytes(b"not a program")
+    np.testing.assert_allclose(_export_cache.cached_call(program(), str(tmp_path), "small", 1)["sin"], expected,
+                               rtol=1e-15)
+    assert calls == [1, 1, 1] and kept[0].stat().st_size > 100  # traced and written again
+    assert _export_cache.cached_call(program(), None, "small", 1)["pair"][1] is None and calls == [1, 1, 1, 1]
