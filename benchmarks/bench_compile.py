@@ -34,7 +34,9 @@ processes, in a temporary directory (figures are written there, as the command d
 ``JAX_COMPILATION_CACHE_DIR`` set to a new empty directory for each command: the first process fills the CLI's
 persistent compilation cache, the second reads it.  Their "first call total" is the whole process's wall time
 (interpreter start and imports included), the second column that of the second process, whose persistent-cache
-hits are counted too.  The CLI chooses its own XLA flags (classic emitters, unless ``XLA_FLAGS`` chooses).
+hits are counted too.  The CLI chooses its own XLA flags (classic emitters, unless ``XLA_FLAGS`` chooses), and keeps
+``rolljax paper``'s traced program in the same directory (``rolljax/_export_cache.py``), so its second process traces
+nothing and compiles one program, a persistent-cache hit.
 
 XLA's default flags are used unless ``--classic`` adds ``--xla_cpu_use_fusion_emitters=false`` to
 ``XLA_FLAGS`` (README.md, "Compile time on CPU").  The goals (issue 16, 2 cores): every README call's first
