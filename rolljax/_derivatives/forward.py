@@ -56,15 +56,13 @@ from .._contact.point import (
     Surface,
     _as_contact_point,
     _check_surfaces,
-    _geometry,
-    _is_singular,
     _pose,
-    _relative,
-    _singular_message,
 )
-from .._drives.ambient import _align, ambient_rates, ambient_start
+from .._drives.ambient import _align, _as_start, _raise_at_start, _start_values, ambient_rates
 from .._drives.common import OMEGA_COORDINATES, time_function
 from .._drives.forward import Omega, _as_rhs, _forward_rates
+from .._drives.forward import _raise_at_start as _raise_at_chart_start
+from .._drives.forward import _start as _chart_start
 from .._geometry.surface import is_implicit, local_geometry, project, unit_normal
 from .._taylor_engine import ode_series
 from .along_curves import _UNROLL_MAX_ORDER, _all_derivatives, _check_order, _stack, _to_derivatives
@@ -199,15 +197,20 @@ def _jacfwd(drive: _Drive, order: int) -> tuple[Array, tuple]:
 def _derivatives(fixed_surface: Surface, moving_surface: Surface, omega_fn: Callable | None,
                  slip_fn: Callable | None, oa: int, ob: int, in_fixed: bool, chart_form: bool, order: int,
                  method: str, c0: ContactPoint | AmbientContact, omega_value: Array,
-                 slip_value: Array) -> ForwardDerivatives:
+                 slip_value: Array) -> tuple[ForwardDerivatives, tuple]:
+    """The derivatives, and what the eager start checks read (computed here: one program per first call)."""
     omega = time_function(omega_fn if omega_fn is not None else omega_value, "omega", (3,))
     slip = time_function(slip_fn if slip_fn is not None else slip_value, "slip", (3,))
     if chart_form:
         drive = _chart_drive(fixed_surface, moving_surface, oa, ob, omega, slip, in_fixed, c0)
+        ga = local_geometry(fixed_surface, c0.uv_fixed, oa, "fixed_surface")
+        gb = local_geometry(moving_surface, c0.uv_moving, ob, "moving_surface")
+        start = _chart_start(ga, gb, c0.angle)
     else:
         drive = _ambient_drive(fixed_surface, moving_surface, oa, ob, omega, slip, in_fixed, c0)
+        start = _start_values(fixed_surface, moving_surface, oa, ob, c0)
     state, outputs = (_taylor if method == "taylor" else _jacfwd)(drive, order)
-    return ForwardDerivatives(state, *outputs)
+    return ForwardDerivatives(state, *outputs), start
 
 
 def _check_method(method: Any) -> str:
@@ -300,15 +303,17 @@ def forward_derivatives(fixed_surface: Surface, moving_surface: Surface, contact
         c0 = _as_contact_point(contact0)
         dtype = c0.angle.dtype
     else:
-        c0 = ambient_start(fixed_surface, moving_surface, contact0, oa, ob)  # (checked there)
+        c0 = _as_start(fixed_surface, moving_surface, contact0, oa, ob)  # shapes; values below
         dtype = c0.rotation.dtype
     omega_fn, omega_value = _checks.split_time_function(omega, "omega", (3,), dtype)
-    slip_fn, slip_value = _checks.split_time_function(jnp.zeros(3) if slip is None else slip, "slip", (3,), dtype)
-    if chart_form and _checks.is_concrete(c0):  # fail fast, before compiling the expansion
-        _check_contact0(fixed_surface, moving_surface, c0, oa, ob)
-    result = _checks.call_cached(_derivatives, tuple(range(10)), fixed_surface, moving_surface, omega_fn, slip_fn,
-                                 oa, ob, omega_coordinates == "fixed", chart_form, order, method, c0, omega_value,
-                                 slip_value)
+    slip_fn, slip_value = _checks.split_time_function(np.zeros(3) if slip is None else slip, "slip", (3,), dtype)
+    result, start = _checks.call_cached(_derivatives, tuple(range(10)), fixed_surface, moving_surface, omega_fn,
+                                        slip_fn, oa, ob, omega_coordinates == "fixed", chart_form, order, method, c0,
+                                        omega_value, slip_value)
+    if chart_form:  # the start's checks, computed in the same program, raised from NumPy (eager calls only)
+        _raise_at_chart_start(start, c0.uv_fixed, c0.uv_moving, forward=True)
+    else:
+        _raise_at_start(fixed_surface, moving_surface, c0, start, forward=True)
     if _checks.is_concrete(result) and not all(np.all(np.isfinite(np.asarray(x))) for x in result):
         raise ValueError(
             "the derivatives of the forward drive at `contact0` are not finite: omega(t) or slip(t) is not finite or "
@@ -316,14 +321,6 @@ def forward_derivatives(fixed_surface: Surface, moving_surface: Surface, contact
             f"{order + 2} times there (the rates need its second derivatives)."
         )
     return result
-
-
-def _check_contact0(fixed_surface: Surface, moving_surface: Surface, c0: ContactPoint, oa: int, ob: int) -> None:
-    """The eager checks of :func:`rolljax.roll_forward`'s chart form at the start: charts, curvature."""
-    _, ga, gb = _geometry(fixed_surface, moving_surface, c0, oa, ob)
-    rel = _relative(ga, gb, c0.angle)
-    if bool(_is_singular(rel)):
-        raise ValueError(_singular_message(rel, "at the initial contact"))
 
 
 def forward_point_derivatives(fixed_surface: Surface, moving_surface: Surface,

@@ -227,18 +227,6 @@ def _as_start(fixed_surface: Surface, moving_surface: Surface, contact0: Ambient
     return _as_ambient_contact(contact0, fixed_surface, moving_surface)
 
 
-def ambient_start(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, oa: int,
-                  ob: int) -> AmbientContact:
-    """``contact0`` checked as the start of a chart-free drive (:func:`_as_start`); eagerly, also its values
-    (:func:`_raise_at_start`), computed by one small jitted program."""
-    c0 = _as_start(fixed_surface, moving_surface, contact0, oa, ob)
-    # under an outer jit a constant start still gives traced geometry: nothing to check eagerly then
-    if _checks.is_concrete(c0):
-        start = _checks.call_cached(_start, (0, 1, 2, 3), fixed_surface, moving_surface, oa, ob, c0)
-        _raise_at_start(fixed_surface, moving_surface, c0, start, forward=True)
-    return c0
-
-
 def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: AmbientContact, omega, duration,
                  steps: int, *, fixed_orientation: int = 1, moving_orientation: int = -1,
                  omega_coordinates: str = "fixed", substeps: int = 1, slip=None, rtol=None, atol=None,
@@ -293,9 +281,6 @@ def roll_ambient(fixed_surface: Surface, moving_surface: Surface, contact0: Ambi
     _raise_if_unfinished(motion, max_steps, (fixed_surface, moving_surface), (oa, ob))
     _raise_if_bad(motion, (fixed_surface, moving_surface), (oa, ob))
     return motion
-
-
-_start = jax.jit(_start_values, static_argnums=(0, 1, 2, 3))
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1, 2, 3, 4, 5, 6, 7))
