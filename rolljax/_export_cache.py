@@ -27,13 +27,14 @@ from jax import export
 
 def program_key(*options: Any) -> str:
     """A hash of rolljax's source, jax's and jaxlib's versions, the backend, float64, ``XLA_FLAGS``, ``options``."""
-    import jaxlib
+    import jaxlib.version
 
     digest = hashlib.sha256()
     package = pathlib.Path(__file__).resolve().parent
     for path in sorted(package.rglob("*.py")):
         digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
-    for part in (jax.__version__, jaxlib.__version__, jax.default_backend(), jax.config.jax_enable_x64,
+    x64 = jax.config.jax_enable_x64  # pyright: ignore[reportAttributeAccessIssue]  # a run-time option
+    for part in (jax.__version__, jaxlib.version.__version__, jax.default_backend(), x64,
                  os.environ.get("XLA_FLAGS", ""), *options):
         digest.update(repr(part).encode() + b"\0")
     return digest.hexdigest()[:32]

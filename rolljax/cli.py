@@ -184,7 +184,7 @@ def _own_process(no_cache: bool) -> None:
                        ("compilation_cache_dir", given or cache),
                        ("persistent_cache_min_compile_time_secs", 0.0)):
         jax.config.update("jax_" + key, value)
-    _TRACED["dir"] = None if no_cache else jax.config.jax_compilation_cache_dir
+    _TRACED["dir"] = None if no_cache else jax.config.jax_compilation_cache_dir  # pyright: ignore[reportAttributeAccessIssue]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

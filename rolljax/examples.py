@@ -352,10 +352,10 @@ class VivianiExample(NamedTuple):
     rolling: RollingErrors
 
 
-def _relative(a: Array, b: Array) -> float:
+def _relative(a: Array | np.ndarray, b: Array | np.ndarray) -> float:
     """The largest ``|a - b| / max(|b|, 1)``: relative for large ``b``, absolute near 0 (NumPy: no program)."""
-    a, b = np.asarray(a), np.asarray(b)
-    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1.0)))
+    a_np, b_np = np.asarray(a), np.asarray(b)
+    return float(np.max(np.abs(a_np - b_np) / np.maximum(np.abs(b_np), 1.0)))
 
 
 class PaperExamples(NamedTuple):

@@ -110,8 +110,8 @@ def curve_with_frames(ax, curve: Curve, ts: Sequence[float] | jax.Array, n_frame
     the curve (and its frames) are moved to A's coordinates.  Returns the line.  The frames are
     computed by one program per (curve, number of parameters), compiled at the first call.
     """
-    ts = ts if isinstance(ts, jax.Array) else np.asarray(ts, dtype=float)
-    frame = jax.device_get(_checks.call_cached(_curve_frames_jit, (0,), curve, ts))
+    values = ts if isinstance(ts, jax.Array) else np.asarray(ts, dtype=float)
+    frame = jax.device_get(_checks.call_cached(_curve_frames_jit, (0,), curve, values))
     return _draw_curve(ax, frame, n_frames, scale, pose, **kwargs)
 
 

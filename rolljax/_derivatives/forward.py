@@ -311,7 +311,8 @@ def forward_derivatives(fixed_surface: Surface, moving_surface: Surface, contact
     result, start = _checks.call_cached(_derivatives, tuple(range(10)), fixed_surface, moving_surface, omega_fn,
                                         slip_fn, oa, ob, omega_coordinates == "fixed", chart_form, order, method, c0,
                                         omega_value, slip_value)
-    if chart_form:  # the start's checks, computed in the same program, raised from NumPy (eager calls only)
+    # the start's checks, computed in the same program, raised from NumPy (eager calls only)
+    if isinstance(c0, ContactPoint):
         _raise_at_chart_start(start, c0.uv_fixed, c0.uv_moving, forward=True)
     else:
         _raise_at_start(fixed_surface, moving_surface, c0, start, forward=True)
