@@ -23,13 +23,13 @@ from ._progress import progress as _progress
 
 _PAPER: dict[str, Any] = dict(disk_radius=1.0, curvature=0.5, cylinder_radius=1.0, v0=0.5, duration=3.0, steps=300,
                               substeps=4)
-_TRACED = {"dir": None}  # where _own_process keeps traced programs (jax.export), None: not kept
+_TRACED: dict[str, str | None] = {"dir": None}  # where _own_process keeps traced programs (jax.export)
 _CHECK_STEPS = 400  # roll_along steps (2 substeps each) of the design check's partner curve
 _DESIGN = """A ball of radius 1 rolls without spin (kg' = kg) around a closed loop on the plane z = 0 and must come
-back turned by 90 degrees about the vertical. The loop is a Bezier path of degree 7 from the origin back
-to it (6 free control points); the ball's path is constructed by rolljax.roll_along (spin 0), and the
-loss, the squared angle of the net rotation from the target, is minimised by rolljax.fit (L-BFGS).
-Initial guess: the circle of area pi/2 (Gauss-Bonnet: the turn equals the area enclosed on the ball)."""
+back turned by 90 degrees about the vertical. The loop is a degree-7 Bezier path from the origin back to it (6 free
+control points); the ball's path is constructed by rolljax.roll_along (spin 0), and the loss, the squared angle of the
+net rotation from the target, is minimised by rolljax.fit (L-BFGS). Initial guess: the circle of area pi/2
+(Gauss-Bonnet: the turn equals the area enclosed on the ball)."""
 
 
 def _vec(v) -> str:
@@ -37,9 +37,8 @@ def _vec(v) -> str:
 
 
 def _table(out, title: str, header: Sequence[str], rows, widths: Sequence[int]) -> None:
-    print(title, file=out)
-    for cells in [header, *rows]:
-        print("  ".join(str(c).rjust(w) for c, w in zip(cells, widths)), file=out)
+    for line in [title, *("  ".join(str(c).rjust(w) for c, w in zip(cells, widths)) for cells in [header, *rows])]:
+        print(line, file=out)
 
 
 def _paper(args, out) -> examples.PaperExamples:
@@ -52,7 +51,7 @@ def _paper(args, out) -> examples.PaperExamples:
         return ex, None if args.no_figure else plot._paper_geometry(ex.viviani.trajectory, radius, p["v0"])
 
     ex, geometry = jax.device_get(cached_call(program, _TRACED["dir"], "paper", p, args.no_figure))  # NumPy now
-    a, b = ex
+    (a, b), fixed, moving = ex, ex.viviani.kinematics.invariants_fixed, ex.viviani.kinematics.invariants_moving
     kin, cf, ts = b.kinematics, b.closed_form, [f"{float(t):.1f}" for t in b.time]
     motion = f"t in [0, {p['duration']}] ({p['steps']} RK4 steps x {p['substeps']})"
     print(f"\n== V-A. Disk of radius R = {p['disk_radius']} rolling upright on a plane circle of curvature "
@@ -74,7 +73,6 @@ def _paper(args, out) -> examples.PaperExamples:
             in zip(ts, b.state, kin.invariants_fixed.speed, cf.speed_fixed, cf.speed_fixed_printed)],
            [6, 8, 8, 11, 11, 13])
     print("  corrected: R sqrt(1 + cos^2(theta/2)); printed (26): R sqrt(1 + cos^2 theta).", file=out)
-    fixed, moving = kin.invariants_fixed, kin.invariants_moving
     for title, ref, ours, theirs in (
             ("Invariants (kg, kn, tau_g) of L on A, eq. (29):", "closed form", (fixed.kg, fixed.kn, fixed.tau_g),
              (cf.kg, cf.kn, cf.tau_g)),
@@ -113,16 +111,15 @@ def _write_figure(out, directory: str, name: str, draw: Callable[[str], object])
 
 
 def _design(args, out) -> dict:
-    """The :class:`~rolljax.examples.PlateBallCheck` fields, ``steps``, ``converged``, ``fit_seconds``, ``seconds``
-    (wall time, compilation included), ``control_points`` (the fitted ``(6, 2)``) and ``figure`` (a path or None)."""
+    """The check's fields, steps, converged, fit_seconds, seconds (wall), control_points (6, 2), figure (a path)."""
     start = time.perf_counter()
     print(f"rolljax {__version__}: reorientation by rolling (the plate-ball problem)\n{_DESIGN}", file=out)
     problem = examples.plate_ball(0.5 * np.pi, check_steps=_CHECK_STEPS)
     res = fit(problem.loss, problem.start, steps=args.max_steps, tol=1e-12, callback=_progress(out), chunk=1)
-    fit_seconds = time.perf_counter() - start
-    status, error0 = "converged" if res.converged else "not converged", np.sqrt(float(res.losses[0]))
+    fit_seconds, status = time.perf_counter() - start, "converged" if res.converged else "not converged"
     print(("\n" if out.isatty() else "") + f"fit: {res.steps} steps, {status} (gradient norm {res.grad_norm:.1e}), "
-          f"{fit_seconds:.1f} s (compilation included); initial orientation error {error0:.3f} rad", file=out)
+          f"{fit_seconds:.1f} s (compilation included); initial orientation error "
+          f"{np.sqrt(float(res.losses[0])):.3f} rad", file=out)
     check = problem.check(res.params)
     print(f"check: the ball's path from roll_along ({_CHECK_STEPS} steps x 2) as a quintic Hermite curve "
           f"(rolljax.partner_curve), rolled with rolljax.roll ({4 * _CHECK_STEPS} steps):", file=out)
@@ -131,8 +128,7 @@ def _design(args, out) -> dict:
             ("net rotation", f"{np.degrees(check.net_angle):.6f} deg about {_vec(check.net_axis)}"),
             ("max spin ratio", f"{check.max_spin_ratio:.2e} (max |omega_z|/|omega|, {4 * _CHECK_STEPS + 1} samples)"),
             ("closure error (plane)", f"{check.closure_error_plane:.2e} (contact point back at the start of L)"),
-            ("closure error (ball)", f"{check.closure_error_ball:.2e} (material contact point back at the start of "
-                                     "L')"),
+            ("closure error (ball)", f"{check.closure_error_ball:.2e} (B's material contact point back at L''s start)"),
             ("arc-length pairing", f"{check.pairing_error:.2e} (max |state - (t, t)|, s = s')"),
             ("area enclosed on the ball", f"{check.area:.8f} (pi/2 = {np.pi / 2:.8f})")):
         print(f"  {name:27s} {value}", file=out)
@@ -180,11 +176,10 @@ def _own_process(no_cache: bool) -> None:
         os.environ["XLA_FLAGS"] = f"{flags} --xla_cpu_use_fusion_emitters=false".strip()
     cache = os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "rolljax", "jax")
     given = jax.config.jax_compilation_cache_dir  # pyright: ignore[reportAttributeAccessIssue]  # set at run time
-    for key, value in (("enable_x64", True), ("enable_compilation_cache", not no_cache),
-                       ("compilation_cache_dir", given or cache),
-                       ("persistent_cache_min_compile_time_secs", 0.0)):
+    for key, value in dict(enable_x64=True, enable_compilation_cache=not no_cache, compilation_cache_dir=given or cache,
+                           persistent_cache_min_compile_time_secs=0.0).items():
         jax.config.update("jax_" + key, value)
-    _TRACED["dir"] = None if no_cache else jax.config.jax_compilation_cache_dir  # pyright: ignore[reportAttributeAccessIssue]
+    _TRACED["dir"] = None if no_cache else given or cache
 
 
 def main(argv: Sequence[str] | None = None) -> int:
