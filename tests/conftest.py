@@ -69,7 +69,8 @@ if _PROFILE:
                 reach = end
         return total
 
-    _clock = {}  # test -> [cpu seconds of this process, of its finished subprocesses, wall seconds]
+    _clock = {}  # finished test -> [cpu seconds of this process, of its finished subprocesses, wall seconds]
+    _start = {}  # running test -> the same clocks at its start
 
     def _now():
         child = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -77,12 +78,12 @@ if _PROFILE:
 
     def pytest_runtest_logstart(nodeid, location):
         _current[0] = nodeid
-        _clock[nodeid] = _now()
+        _start[nodeid] = _now()
 
     _written = [time.perf_counter()]
 
     def pytest_runtest_logfinish(nodeid, location):
-        _clock[nodeid] = [b - a for a, b in zip(_clock[nodeid], _now())]
+        _clock[nodeid] = [b - a for a, b in zip(_start.pop(nodeid), _now())]
         _current[0] = "<between tests>"
         if time.perf_counter() - _written[0] > 60:  # also every minute, so that a stopped run leaves its profile
             _write()
@@ -93,7 +94,7 @@ if _PROFILE:
         out = {t: {**{k: round(_union(v), 3) for k, v in _intervals.get(t, {}).items()}, **_counts.get(t, {}),
                    **dict(zip(("cpu", "child_cpu", "wall"), (round(x, 3) for x in _clock.get(t, ())))),
                    "worker": worker}
-               for t in tests if t not in _clock or len(_clock[t]) == 3}
+               for t in tests}
         os.makedirs(_PROFILE, exist_ok=True)
         with open(os.path.join(_PROFILE, f"profile-{worker}.json"), "w") as f:
             json.dump(out, f, indent=0, sort_keys=True)
